@@ -1,0 +1,172 @@
+"""Build ``dist/DoubleWormDrive.fmu`` with pythonfmu and complete its modelDescription.
+
+pythonfmu 0.7 writes no units, no min/max and no ``<InitialUnknowns>``; this
+script patches the modelDescription inside the archive so that every Real
+has a unit (with ``<UnitDefinitions>``), parameters carry their valid range,
+``<ModelStructure>`` lists the initial unknowns, and a ``documentation/``
+folder is inside the FMU.  ``fmpy.validation.validate_fmu`` must then report
+no problems (tests/test_fmu_build.py checks it).
+
+Usage: ``python build_fmu.py [--out DIR]``
+"""
+from __future__ import annotations
+
+import argparse
+import html
+import shutil
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+from xml.dom.minidom import parseString
+from xml.etree import ElementTree as ET
+
+ROOT = Path(__file__).resolve().parent
+FMU_SRC = ROOT / "fmu_src"
+sys.path.insert(0, str(FMU_SRC))
+
+from wormdrive_interface import CALCULATED, INPUTS, OUTPUTS  # noqa: E402
+from wormdrive_params import PARAMETERS  # noqa: E402
+
+#: SI base-unit exponents of every unit the FMUs use (FMI 2.0 section 2.2.2).
+UNITS = {
+    "1": {},
+    "s": {"s": 1},
+    "m": {"m": 1},
+    "kg": {"kg": 1},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "m/s": {"m": 1, "s": -1},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "N/m": {"kg": 1, "s": -2},
+    "N.s/m": {"kg": 1, "s": -1},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
+    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+    "kg.m2": {"kg": 1, "m": 2},
+    "J": {"kg": 1, "m": 2, "s": -2},
+}
+
+
+def _variable_meta() -> dict[str, dict]:
+    """Unit, min and max of every variable of the plant FMU, by name."""
+    meta: dict[str, dict] = {}
+    for spec in PARAMETERS:
+        entry: dict = {"unit": spec.unit or "1"}
+        if spec.kind in ("Real", "Integer"):
+            lo = min(spec.choices) if spec.choices else spec.low
+            hi = max(spec.choices) if spec.choices else spec.high
+            if lo is not None:
+                entry["min"] = lo
+            if hi is not None:
+                entry["max"] = hi
+        meta[spec.name] = entry
+    for sig in INPUTS + OUTPUTS + CALCULATED:
+        entry = {"unit": sig.unit or "1"}
+        if sig.name.endswith(".contact"):
+            entry.update(min=-1, max=1)
+        meta[sig.name] = entry
+    return meta
+
+
+def patch_model_description(xml_bytes: bytes, meta: dict[str, dict]) -> bytes:
+    """Add units, ranges and InitialUnknowns to a pythonfmu modelDescription."""
+    root = ET.fromstring(xml_bytes)
+    used_units = set()
+    variables = root.find("ModelVariables")
+    initial_unknowns = []
+    for index, sv in enumerate(variables.findall("ScalarVariable"), start=1):
+        name = sv.get("name")
+        info = meta.get(name, {})
+        type_node = sv[0]
+        if type_node.tag == "Real":
+            unit = info.get("unit")
+            if unit is None:
+                raise KeyError(f"no unit declared for Real variable {name}")
+            type_node.set("unit", unit)
+            used_units.add(unit)
+        if type_node.tag in ("Real", "Integer"):
+            fmt = (lambda v: f"{v:.16g}") if type_node.tag == "Real" else (lambda v: str(int(v)))
+            for key in ("min", "max"):
+                if key in info:
+                    type_node.set(key, fmt(info[key]))
+        causality = sv.get("causality")
+        if causality == "calculatedParameter" or (causality == "output" and sv.get("initial") != "exact"):
+            initial_unknowns.append(index)
+
+    unit_defs = ET.Element("UnitDefinitions")
+    for unit in sorted(used_units):
+        u = ET.SubElement(unit_defs, "Unit", name=unit)
+        ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in UNITS[unit].items()})
+    cosim = root.find("CoSimulation")
+    root.insert(list(root).index(cosim) + 1, unit_defs)
+
+    structure = root.find("ModelStructure")
+    for old in structure.findall("InitialUnknowns"):
+        structure.remove(old)
+    if initial_unknowns:
+        node = ET.SubElement(structure, "InitialUnknowns")
+        for index in initial_unknowns:
+            ET.SubElement(node, "Unknown", index=str(index))
+    return parseString(ET.tostring(root, encoding="UTF-8")).toprettyxml(encoding="UTF-8")
+
+
+def _documentation_folder(target: Path) -> Path:
+    """Write documentation/index.html (variables table) and copy docs/*.md."""
+    target.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for spec in PARAMETERS:
+        rows.append(f"<tr><td>{spec.name}</td><td>parameter</td><td>{spec.unit or '1'}</td>"
+                    f"<td>{html.escape(repr(spec.default))}</td><td>{html.escape(spec.range_text())}</td>"
+                    f"<td>{html.escape(spec.description)}</td></tr>")
+    for group, sigs in (("input", INPUTS), ("output", OUTPUTS), ("calculatedParameter", CALCULATED)):
+        for sig in sigs:
+            rows.append(f"<tr><td>{sig.name}</td><td>{group}</td><td>{sig.unit or '1'}</td><td></td><td></td>"
+                        f"<td>{html.escape(sig.description)}</td></tr>")
+    page = ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>DoubleWormDrive</title></head><body>"
+            "<h1>DoubleWormDrive FMU</h1><p>Double worm-gear anti-backlash rotary-table drive, FMI 2.0 "
+            "co-simulation. The model, its equations, presets and deviations from the paper are in "
+            "<a href='model.md'>model.md</a>; how to run it in other tools in "
+            "<a href='using-the-fmu.md'>using-the-fmu.md</a>. Needs a CPython 3 interpreter in the host "
+            "process (pythonfmu).</p><table border='1'><tr><th>name</th><th>causality</th><th>unit</th>"
+            "<th>default</th><th>range</th><th>meaning</th></tr>" + "".join(rows) + "</table></body></html>")
+    (target / "index.html").write_text(page, encoding="utf-8")
+    for md in (ROOT / "docs").glob("*.md"):
+        shutil.copy2(md, target / md.name)
+    return target
+
+
+def build_plant(out_dir: Path) -> Path:
+    """Build and patch ``DoubleWormDrive.fmu`` in ``out_dir``; return its path."""
+    from pythonfmu.builder import FmuBuilder
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    project_files = sorted(p for p in FMU_SRC.glob("wormdrive_*.py"))
+    with tempfile.TemporaryDirectory(prefix="dwd_build_") as tmp:
+        doc = _documentation_folder(Path(tmp) / "documentation")
+        raw = FmuBuilder.build_FMU(
+            FMU_SRC / "DoubleWormDrive.py", dest=Path(tmp), project_files=project_files,
+            documentation_folder=doc, needsExecutionTool=False,
+            canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        target = out_dir / "DoubleWormDrive.fmu"
+        meta = _variable_meta()
+        with zipfile.ZipFile(raw) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
+            for item in src.infolist():
+                data = src.read(item.filename)
+                if item.filename == "modelDescription.xml":
+                    data = patch_model_description(data, meta)
+                dst.writestr(item.filename, data)
+    return target
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "dist", help="output folder (default: dist/)")
+    args = parser.parse_args(argv)
+    path = build_plant(args.out)
+    print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
