@@ -64,3 +64,15 @@ def test_iso6336_estimate_matches_the_reference_note():
     k_m, ratio = iso6336_mesh_stiffness(24, 192, 0.080, eps)
     assert k_m == pytest.approx(1.6e9, rel=0.15)
     assert ratio == pytest.approx(0.3, abs=0.1)
+
+
+def test_docs_list_every_parameter_and_signal():
+    """docs/model.md documents every FMI variable with its unit (docs must not rot)."""
+    from pathlib import Path
+
+    from wormdrive_interface import CALCULATED, INPUTS, OUTPUTS
+    text = (Path(__file__).resolve().parents[1] / "docs" / "model.md").read_text()
+    for spec in PARAMETERS:
+        assert f"| `{spec.name}` | {spec.kind} | {spec.unit or '1'} |" in text, spec.name
+    for sig in INPUTS + OUTPUTS + CALCULATED:
+        assert f"| `{sig.name}` | {sig.kind} | {sig.unit or '1'} |" in text, sig.name

@@ -1,0 +1,44 @@
+"""The demo and the CLI entry run (examples must not rot) and say what the mechanism does."""
+import subprocess
+import sys
+
+import pytest
+
+from harness.__main__ import main
+from harness.demo import ARCSEC_PER_RAD, format_results, run_demo
+
+
+@pytest.fixture(scope="module")
+def demo_results(plant_fmu):
+    return run_demo(plant_fmu)
+
+
+def test_conventional_drive_loses_at_least_its_backlash(demo_results):
+    conv = demo_results[0]
+    gap = 2 * 10e-6 / (6e-3 * 192 / 2 * 0.9396926207859084) * ARCSEC_PER_RAD  # 2b / r_b2, iso6336 radii
+    # the gap plus the elastic wind-up of the table friction (5 N.m) through the chain, a few % here
+    assert gap <= conv["lost_motion_arcsec"] <= 1.1 * gap
+    assert conv["meshA_contact_at_plus_minus"] == (-1, 1)
+
+
+def test_preloaded_double_drive_has_no_gap_in_its_lost_motion(demo_results):
+    conv, double, over = demo_results
+    assert double["lost_motion_arcsec"] < 0.05 * conv["lost_motion_arcsec"]
+    assert double["meshA_contact_at_plus_minus"] == (1, 1) and double["meshB_contact_at_plus_minus"] == (-1, -1)
+    # two chains in parallel: stiffer than one
+    assert double["stiffness_Nm_per_arcsec"] > 1.5 * conv["stiffness_Nm_per_arcsec"]
+    # above the preload each mesh leaves its flank under one load direction
+    assert over["meshA_contact_at_plus_minus"][0] != 1 and over["meshB_contact_at_plus_minus"][1] != -1
+    assert "lost motion" in format_results(demo_results)
+
+
+def test_cli_demo_prints_the_table(plant_fmu, capsys):
+    assert main(["demo", "--fmu", str(plant_fmu)]) == 0
+    assert "double worm" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv", [["demo", "--fmu", "/nonexistent/x.fmu"], ["nonsense"], ["demo", "--bogus"]])
+def test_cli_bad_input_is_one_line_and_exit_code_2(argv):
+    proc = subprocess.run([sys.executable, "-m", "harness", *argv], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
