@@ -26,10 +26,10 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT), str(ROOT / "fmu_src"), str(ROOT / "tests")]
+sys.path[:0] = [str(ROOT), str(ROOT / "fmu_src")]
 
 from harness.master import Master  # noqa: E402
-from test_wormdrive_model_paper_reduction import L_CHAR, PAPER_CONFIG, T1, INPUT_SPEED, dimensionless  # noqa: E402
+from harness.paper_reduction import PAPER_CONFIG, start, x_dimensionless  # noqa: E402
 from wormdrive_model import DriveModel  # noqa: E402
 
 
@@ -47,28 +47,9 @@ def real_time_factors(fmu: Path, sim_time: float = 0.2) -> None:
                       f"real-time factor {sim_time / wall:6.3f}")
 
 
-def reduction_setup():
-    model = DriveModel(PAPER_CONFIG)
-    d = dimensionless(model)
-    w0, we = d["omega_0"], d["omega_e"]
-    eps1 = model.preset_values["ste_amplitudes"][0]
-    delta, delta_dot = L_CHAR * 0.5, L_CHAR * w0 * 0.5 + eps1 * we
-    w1 = model.w1
-    model.x = [(-w1 * delta / model.r1) / model.rho, (INPUT_SPEED - w1 * delta_dot / model.r1) / model.rho,
-               (1 - w1) * delta / model.r1, INPUT_SPEED + (1 - w1) * delta_dot / model.r1]
-    model.set_inputs(T1 / model.i_w, 0.0, -d["F_m"] * model.r2)
-    return model, d
-
-
-def x_of(model, state):
-    out: dict = {}
-    model.derivatives(list(state), out=out)
-    eps, _ = model.ste(out["meshA.phase"])
-    return (out["meshA.te"] - eps) / L_CHAR
-
-
 def reduction_cost() -> None:
-    model, d = reduction_setup()
+    model = DriveModel(PAPER_CONFIG)
+    d = start(model)
     w0 = d["omega_0"]
     t_end = 500 / w0
     n = int(math.ceil(t_end / 1e-3))
@@ -81,10 +62,10 @@ def reduction_cost() -> None:
     x0 = list(model.x)
 
     t0 = time.perf_counter()
-    xs = [x_of(model, model.x)]
+    xs = [x_dimensionless(model)]
     for _ in range(n):
         model.advance(1e-3)
-        xs.append(x_of(model, model.x))
+        xs.append(x_dimensionless(model))
     rk4_time = time.perf_counter() - t0
     rk4_err = np.max(np.abs(np.array(xs) - ref.y[0])) / scale
     print(f"2. paper reduction over tau in [0, 500]: RK4 (h = {model.h:.3e} s) error {rk4_err:.2e}, "
@@ -98,7 +79,7 @@ def reduction_cost() -> None:
             t0 = time.perf_counter()
             sol = solve_ivp(rhs, (0, t_eval[-1]), x0, t_eval=t_eval, method=method, rtol=rtol, atol=1e-14)
             wall = time.perf_counter() - t0
-            err = np.max(np.abs(np.array([x_of(model, s) for s in sol.y.T]) - ref.y[0])) / scale
+            err = np.max(np.abs(np.array([x_dimensionless(model, s) for s in sol.y.T]) - ref.y[0])) / scale
             if err <= rk4_err:
                 break
         print(f"   scipy {method:5s} rtol={rtol:.0e}: error {err:.2e}, wall {wall * 1e3:.1f} ms, "

@@ -185,6 +185,21 @@ class DriveModel:
         """Mesh phase psi [rad] = z1 (w1 theta_p + w2 rho theta_2)."""
         return self.z1 * (self.w1 * theta_p + self.w2r * theta_2)
 
+    def _worm_mesh(self, x, base: int):
+        """Worm mesh of the chain whose state starts at ``x[base]``.
+
+        Returns the deflection delta_w [m], the mesh force P_w [N], the contact
+        state, the thread-direction coordinate x_s [m] and the sliding
+        velocity v_s [m/s].
+        """
+        phi, wphi, z, wz, thp, wp = x[base:base + 6]
+        rwh = self.r_wh
+        dw = self.a * phi + z - rwh * thp
+        Pw, _, contact = _contact(dw, self.a * wphi + wz - rwh * wp, self.k_w, self.c_w, self.b_w, False)
+        xs = self.rc * phi - self.sl * (z - rwh * thp)
+        vs = self.rc * wphi - self.sl * (wz - rwh * wp)
+        return dw, Pw, contact, xs, vs
+
     def ste(self, psi: float) -> tuple[float, float]:
         """Static transmission error eps(psi) [m] and d eps / d psi [m/rad]."""
         e = ed = 0.0
@@ -233,18 +248,12 @@ class DriveModel:
             else:
                 phi, wphi, z, wz, thp, wp = x[base:base + 6]
                 a, rwh = self.a, self.r_wh
-                # worm-wheel mesh
-                dw = a * phi + z - rwh * thp
-                dwd = a * wphi + wz - rwh * wp
-                Pw, _, cw = _contact(dw, dwd, self.k_w, self.c_w, self.b_w, False)
+                dw, Pw, cw, xs, vs = self._worm_mesh(x, base)
                 # worm friction along the thread
-                vs = self.rc * wphi - self.sl * (wz - rwh * wp)
                 if friction_override is not None:
                     Ff = friction_override[c]
                 elif self.worm_friction:
-                    normal = abs(Pw) * self.inv_normal
-                    lim = stribeck_limit(vs, normal, self.mu, self.mu_s, self.v_st)
-                    xs = self.rc * phi - self.sl * (z - rwh * thp)
+                    lim = stribeck_limit(vs, abs(Pw) * self.inv_normal, self.mu, self.mu_s, self.v_st)
                     Ff = friction_force(xs - self.slip[c + 1], vs, self.k_s, self.c_s, lim)
                 else:
                     Ff = 0.0
@@ -326,13 +335,8 @@ class DriveModel:
             self.slip[0] = x[0] - e
         if self.worm_friction:
             for c in range(self.n_chains):
-                base = 2 + 6 * c
-                phi, wphi, z, wz, thp, wp = x[base:base + 6]
-                Pw, _, _ = _contact(self.a * phi + z - self.r_wh * thp,
-                                    self.a * wphi + wz - self.r_wh * wp, self.k_w, self.c_w, self.b_w, False)
-                vs = self.rc * wphi - self.sl * (wz - self.r_wh * wp)
+                _, Pw, _, xs, vs = self._worm_mesh(x, 2 + 6 * c)
                 lim = stribeck_limit(vs, abs(Pw) * self.inv_normal, self.mu, self.mu_s, self.v_st)
-                xs = self.rc * phi - self.sl * (z - self.r_wh * thp)
                 e = return_map(xs - self.slip[c + 1], self.k_s, lim)
                 self.slip[c + 1] = xs - e
 
@@ -412,11 +416,10 @@ class DriveModel:
             e += 0.5 * out[f"mesh{m}.stiffness"] * out[f"mesh{m}.elasticDeflection"] ** 2
             if not self.rigid:
                 base = 2 + 6 * c
-                phi, z, thp = x[base], x[base + 2], x[base + 4]
-                _, fw, _ = _contact(self.a * phi + z - self.r_wh * thp, 0.0, self.k_w, 0.0, self.b_w, False)
-                e += 0.5 * self.k_w * fw ** 2 + 0.5 * self.k_ax * z ** 2
+                dw, _, _, xs, _ = self._worm_mesh(x, base)
+                _, fw, _ = _contact(dw, 0.0, self.k_w, 0.0, self.b_w, False)
+                e += 0.5 * self.k_w * fw ** 2 + 0.5 * self.k_ax * x[base + 2] ** 2
                 if self.worm_friction:
-                    xs = self.rc * phi - self.sl * (z - self.r_wh * thp)
                     e += 0.5 * self.k_s * (xs - self.slip[c + 1]) ** 2
         if self.k_p or self.F0:
             d = x[4] - x[10]

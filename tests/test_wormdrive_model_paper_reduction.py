@@ -12,33 +12,11 @@ computed from the model's own parameters by the definitions of Table 1.
 import math
 
 import numpy as np
+import pytest
 from scipy.integrate import solve_ivp
 
+from harness.paper_reduction import PAPER_CONFIG, dimensionless, start, x_dimensionless
 from wormdrive_model import DriveModel
-
-PAPER_CONFIG = {
-    "preset": "paper", "drive.mode": 0, "worm.rigid": True, "preload.assemblyForce": 0.0,
-    "worm.wheelInertia": 0.0, "motor.inertia": 1e-12, "mesh.backlash": 0.0,
-    "mesh.dampingInGap": True, "mesh.energyConsistent": False,
-    "table.coulombTorque": 0.0, "table.staticTorque": 0.0, "table.viscousDamping": 0.0,
-}
-L_CHAR = 1e-6  # characteristic length l [m] (paper section 3)
-T1 = 400.0  # input torque on the active gear [N.m] (Table 2)
-INPUT_SPEED = 2 * math.pi * 24 / 60  # 24 r/min (Table 2)
-
-
-def dimensionless(model):
-    I1, I2 = model.params["gear.pinionInertia"], model.params["table.inertia"]
-    r1, r2 = model.r1, model.r2
-    m_e = I1 * I2 / (I1 * r2 ** 2 + I2 * r1 ** 2)
-    k_m = model.k_m
-    w0 = math.sqrt(k_m / m_e)
-    c = 2 * model.params["mesh.dampingRatio"] * math.sqrt(k_m * m_e)
-    w_e = model.params["gear.pinionTeeth"] * INPUT_SPEED
-    F_m = T1 / r1
-    return {"m_e": m_e, "F_m": F_m, "omega_0": w0, "omega_e": w_e, "zeta": c / (2 * m_e * w0),
-            "k_a": model.k_n / k_m, "Omega": w_e / w0, "f0": F_m / (m_e * L_CHAR * w0 ** 2),
-            "f_a": model.preset_values["ste_amplitudes"][0] / L_CHAR}
 
 
 def test_dimensionless_parameters_round_to_the_paper():
@@ -51,27 +29,15 @@ def test_dimensionless_parameters_round_to_the_paper():
 
 def test_model_reproduces_eq_10():
     model = DriveModel(PAPER_CONFIG)
-    d = dimensionless(model)
-    w0, we = d["omega_0"], d["omega_e"]
     x0, v0 = 0.5, 0.5  # paper section 3
-    eps1 = model.preset_values["ste_amplitudes"][0]
-    # u = delta - eps(psi) with psi(0) = 0: delta(0) = l x0, d delta/dt = l w0 v0 + eps1 w_e
-    delta, delta_dot = L_CHAR * x0, L_CHAR * w0 * v0 + eps1 * we
-    # split into the rigid-body angle (turning at the input speed) and the mesh deflection
-    w1 = model.w1
-    th1, th1d = (1 - w1) * delta / model.r1, INPUT_SPEED + (1 - w1) * delta_dot / model.r1
-    th2, th2d = (-w1 * delta / model.r1) / model.rho, (INPUT_SPEED - w1 * delta_dot / model.r1) / model.rho
-    model.x = [th2, th2d, th1, th1d]
-    model.set_inputs(T1 / model.i_w, 0.0, -d["F_m"] * model.r2)
-
+    d = start(model, x0, v0)
+    w0 = d["omega_0"]
     step = 1e-3
     n = int(math.ceil(500 / w0 / step))
-    x_model = [x0]
+    x_model = [x_dimensionless(model)]
     for _ in range(n):
         model.advance(step)
-        out = model.outputs()
-        eps, _ = model.ste(out["meshA.phase"])
-        x_model.append((out["meshA.te"] - eps) / L_CHAR)
+        x_model.append(x_dimensionless(model))
     tau = np.arange(n + 1) * step * w0
 
     z, ka, Om, f0, fa = d["zeta"], d["k_a"], d["Omega"], d["f0"], d["f_a"]
@@ -80,6 +46,7 @@ def test_model_reproduces_eq_10():
         return [y[1], -2 * z * y[1] - (1 + ka * math.cos(Om * t)) * y[0] + f0 + fa * Om ** 2 * math.sin(Om * t)]
 
     ref = solve_ivp(eq10, (0, tau[-1]), [x0, v0], t_eval=tau, method="DOP853", rtol=1e-10, atol=1e-10)
+    assert x_model[0] == pytest.approx(x0, rel=1e-9)
     assert tau[-1] >= 500
     err = np.max(np.abs(np.array(x_model) - ref.y[0])) / np.max(np.abs(ref.y[0]))
     assert err < 1e-4
