@@ -1,0 +1,104 @@
+"""Discrete PID position controller built with python-control, stepped sample by sample.
+
+    C(s) = Kp + Ki / s + Kd s / (T_f s + 1)        [N.m per rad of table-angle error]
+
+discretised with Tustin's method at the communication step.  The controller
+is kept as two python-control discrete state-space systems, the PD part and
+the integrator, whose sum is exactly ``c2d(C, dt, 'tustin')`` (Tustin is
+linear), so the integrator state can be managed for anti-windup:
+
+* ``antiwindup="clamping"`` (default): conditional integration — the
+  integrator state is not advanced in a sample where the output saturates and
+  the error would drive it further into saturation;
+* ``antiwindup="backcalculation"``: the integrator input gets
+  (u_sat - u) / (Ki T_t) added, which bleeds the integrator at the rate 1/T_t.
+
+The output is clipped to ``+-u_max`` (the motor torque limit).  A velocity
+feed-forward ``k_ff * v_ref`` can be added before saturation.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+
+
+@dataclass(frozen=True)
+class PIDGains:
+    """Continuous PID gains: kp [N.m/rad], ki [N.m/(rad.s)], kd [N.m.s/rad], tf [s] derivative filter."""
+
+    kp: float
+    ki: float = 0.0
+    kd: float = 0.0
+    tf: float = 1e-3
+
+    def transfer_function(self) -> ct.TransferFunction:
+        """C(s) as a python-control transfer function."""
+        s = ct.tf("s")
+        c = ct.tf([self.kp], [1])
+        if self.ki:
+            c = c + self.ki / s
+        if self.kd:
+            c = c + self.kd * s / (self.tf * s + 1)
+        return c
+
+
+class DiscretePID:
+    """PID stepped from its discrete state-space form, with saturation and anti-windup.
+
+    Parameters
+    ----------
+    gains : PIDGains
+    dt : sample time [s] (the communication step)
+    u_max : output limit [N.m]
+    antiwindup : "clamping" or "backcalculation"
+    tracking_time : T_t [s] for back-calculation (default sqrt(Td Ti), or Ti)
+    k_ff : velocity feed-forward gain [N.m.s/rad]
+    """
+
+    def __init__(self, gains: PIDGains, dt: float, u_max: float = np.inf, antiwindup: str = "clamping",
+                 tracking_time: float | None = None, k_ff: float = 0.0):
+        if dt <= 0:
+            raise ValueError(f"sample time {dt!r} must be positive")
+        if antiwindup not in ("clamping", "backcalculation"):
+            raise ValueError(f"antiwindup must be 'clamping' or 'backcalculation', not {antiwindup!r}")
+        if u_max <= 0:
+            raise ValueError(f"torque limit {u_max!r} must be positive")
+        self.gains, self.dt, self.u_max, self.antiwindup, self.k_ff = gains, dt, u_max, antiwindup, k_ff
+        s = ct.tf("s")
+        pd = ct.tf([gains.kp], [1]) + (gains.kd * s / (gains.tf * s + 1) if gains.kd else 0)
+        self.pd = ct.ss(ct.c2d(ct.tf(pd), dt, "tustin")) if gains.kd else ct.ss([], [], [], [[gains.kp]], dt)
+        self.integrator = ct.ss(ct.c2d(gains.ki / s, dt, "tustin")) if gains.ki else None
+        if tracking_time is None and gains.ki:
+            ti = gains.kp / gains.ki if gains.kp else 1.0
+            td = gains.kd / gains.kp if gains.kp and gains.kd else 0.0
+            tracking_time = float(np.sqrt(ti * td)) if td else ti
+        self.tracking_time = tracking_time
+        self.discrete = ct.c2d(gains.transfer_function(), dt, "tustin")
+        self.reset()
+
+    def reset(self) -> None:
+        """Zero every controller state."""
+        self.x_pd = np.zeros(self.pd.nstates)
+        self.x_i = np.zeros(self.integrator.nstates) if self.integrator is not None else None
+        self.saturated = False
+
+    def step(self, error: float, v_ref: float = 0.0) -> float:
+        """One sample: error [rad] -> saturated torque demand [N.m]."""
+        e = np.array([error])
+        u = float(self.pd.output(0.0, self.x_pd, e)[0])
+        self.x_pd = self.pd.dynamics(0.0, self.x_pd, e)
+        if self.integrator is not None:
+            u += float(self.integrator.output(0.0, self.x_i, e)[0])
+        u += self.k_ff * v_ref
+        u_sat = min(self.u_max, max(-self.u_max, u))
+        self.saturated = u_sat != u
+        if self.integrator is not None:
+            if self.antiwindup == "clamping":
+                if not (self.saturated and error * u > 0):
+                    self.x_i = self.integrator.dynamics(0.0, self.x_i, e)
+            else:
+                e_i = e + (u_sat - u) / (self.gains.ki * self.tracking_time)
+                self.x_i = self.integrator.dynamics(0.0, self.x_i, e_i)
+        return u_sat

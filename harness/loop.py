@@ -1,0 +1,119 @@
+"""Closed position loop around the plant FMU: reference, encoder, PID, torque distribution.
+
+``run_loop`` drives a :class:`harness.master.Master` with a callback that, at
+every communication point t_k = k h, reads the plant outputs, forms the
+measured table angle (semi- or fully closed loop, quantised encoders), steps
+the PID and maps its output through the torque-distribution law.  The
+returned record is the master's structured array with ``reference``,
+``measured``, ``u`` and ``load`` columns added.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from numpy.lib import recfunctions as rfn
+
+from harness.controllers import DiscretePID, PIDGains
+from harness.encoders import MOTOR_COUNTS, TABLE_COUNTS, feedback_angle
+
+#: t [s] -> (table angle reference [rad], table speed reference [rad/s])
+Reference = Callable[[float], tuple[float, float]]
+
+
+@dataclass
+class LoopConfig:
+    """A closed-loop configuration: gains, feedback, limits and torque law."""
+
+    gains: PIDGains
+    law: Callable
+    loop: str = "full"
+    total_ratio: float = 240.0
+    torque_limit: float = 20.0
+    antiwindup: str = "clamping"
+    k_ff: float = 0.0
+    motor_counts: int = MOTOR_COUNTS
+    table_counts: int = TABLE_COUNTS
+    step: float = 1e-3
+    plant: dict = field(default_factory=dict)
+
+
+def run_loop(master, config: LoopConfig, reference: Reference, stop_time: float,
+             load: Callable[[float], float] | None = None) -> np.ndarray:
+    """Co-simulate the loop; return the record (time, inputs, outputs, reference, measured, u, load)."""
+    pid = DiscretePID(config.gains, config.step, u_max=config.torque_limit,
+                      antiwindup=config.antiwindup, k_ff=config.k_ff)
+    extra = {"reference": [], "measured": [], "u": [], "load": []}
+
+    def inputs(t, y):
+        ref, v_ref = reference(t)
+        meas = feedback_angle(y, config.loop, config.total_ratio, config.motor_counts, config.table_counts)
+        u = pid.step(ref - meas, v_ref)
+        direction = 0 if abs(v_ref) < 1e-9 else (1 if v_ref > 0 else -1)
+        ta, tb = config.law(u, direction)
+        tl = load(t) if load is not None else 0.0
+        for key, val in (("reference", ref), ("measured", meas), ("u", u), ("load", tl)):
+            extra[key].append(val)
+        return {"motorA.torque": ta, "motorB.torque": tb, "table.loadTorque": tl}
+
+    data = master.run(stop_time, config.step, inputs, parameters=config.plant)
+    return rfn.append_fields(data, list(extra), [np.array(v) for v in extra.values()], usemask=False)
+
+
+def move_profile(start: float, end: float, t0: float, v_max: float, a_max: float) -> Reference:
+    """Trapezoidal (or triangular) move from ``start`` to ``end`` [rad] beginning at ``t0`` [s]."""
+    dist = end - start
+    sign = 1.0 if dist >= 0 else -1.0
+    d = abs(dist)
+    t_acc = v_max / a_max
+    if a_max * t_acc ** 2 > d:  # triangular
+        t_acc = math.sqrt(d / a_max)
+        v_peak = a_max * t_acc
+        t_flat = 0.0
+    else:
+        v_peak = v_max
+        t_flat = (d - a_max * t_acc ** 2) / v_max
+
+    def ref(t: float) -> tuple[float, float]:
+        tau = t - t0
+        if tau <= 0:
+            return start, 0.0
+        if tau < t_acc:
+            return start + sign * 0.5 * a_max * tau ** 2, sign * a_max * tau
+        if tau < t_acc + t_flat:
+            return start + sign * (0.5 * a_max * t_acc ** 2 + v_peak * (tau - t_acc)), sign * v_peak
+        td = tau - t_acc - t_flat
+        if td < t_acc:
+            pos = 0.5 * a_max * t_acc ** 2 + v_peak * t_flat + v_peak * td - 0.5 * a_max * td ** 2
+            return start + sign * pos, sign * (v_peak - a_max * td)
+        return end, 0.0
+
+    ref.duration = 2 * t_acc + t_flat  # type: ignore[attr-defined]
+    return ref
+
+
+def sequence(moves: list[tuple[float, float]], start: float, dwell: float, v_max: float,
+             a_max: float) -> tuple[Reference, list[float]]:
+    """Chain point-to-point moves: ``moves`` is a list of (target [rad], dwell after it [s]).
+
+    Returns the reference and the times at which each target's dwell ends
+    (where the position is read).
+    """
+    segments, read_times = [], []
+    t, pos = 0.0, start
+    for target, hold in moves:
+        prof = move_profile(pos, target, t, v_max, a_max)
+        segments.append((t, prof))
+        t += prof.duration + (hold if hold is not None else dwell)  # type: ignore[attr-defined]
+        read_times.append(t)
+        pos = target
+
+    def ref(time: float) -> tuple[float, float]:
+        for t0, prof in reversed(segments):
+            if time >= t0:
+                return prof(time)
+        return start, 0.0
+
+    return ref, read_times

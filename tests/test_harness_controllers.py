@@ -1,0 +1,45 @@
+"""PID controller (harness/controllers.py) against python-control's own simulation."""
+import control as ct
+import numpy as np
+import pytest
+
+from harness.controllers import DiscretePID, PIDGains
+
+
+@pytest.mark.parametrize("gains", [PIDGains(50.0, 400.0, 0.8, 2e-3), PIDGains(30.0), PIDGains(20.0, 100.0)])
+def test_unsaturated_pid_equals_forced_response_of_the_discrete_controller(gains):
+    dt = 1e-3
+    pid = DiscretePID(gains, dt)
+    rng = np.random.default_rng(3)
+    err = np.cumsum(rng.standard_normal(400)) * 1e-4  # a recorded-like error signal
+    stepped = np.array([pid.step(e) for e in err])
+    ref = ct.forced_response(ct.c2d(gains.transfer_function(), dt, "tustin"), T=np.arange(len(err)) * dt, U=err)
+    np.testing.assert_allclose(stepped, ref.outputs, rtol=1e-12, atol=1e-12 * np.max(np.abs(ref.outputs)))
+
+
+def test_saturation_and_clamping_antiwindup():
+    pid = DiscretePID(PIDGains(10.0, 1000.0), 1e-3, u_max=1.0)
+    out = [pid.step(1.0) for _ in range(200)]
+    assert max(out) == 1.0
+    integ = pid.x_i.copy()
+    # with clamping the integrator stopped growing once saturated: reversing the error recovers at once
+    assert abs(pid.integrator.output(0, integ, [0.0])[0]) < 2.0
+    assert pid.step(-0.2) < 1.0
+
+
+def test_backcalculation_bleeds_the_integrator():
+    free = DiscretePID(PIDGains(10.0, 1000.0), 1e-3)
+    bc = DiscretePID(PIDGains(10.0, 1000.0), 1e-3, u_max=1.0, antiwindup="backcalculation")
+    for _ in range(300):
+        free.step(1.0)
+        bc.step(1.0)
+    i_free = free.integrator.output(0, free.x_i, [0.0])[0]
+    i_bc = bc.integrator.output(0, bc.x_i, [0.0])[0]
+    assert i_bc < 0.1 * i_free
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError):
+        DiscretePID(PIDGains(1.0), 0.0)
+    with pytest.raises(ValueError):
+        DiscretePID(PIDGains(1.0), 1e-3, antiwindup="magic")
