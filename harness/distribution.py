@@ -1,7 +1,8 @@
 """Torque-distribution laws: controller output u [N.m] -> (motorA.torque, motorB.torque).
 
-Each law is a callable ``law(u, direction) -> (T_A, T_B)`` where
-``direction`` in {-1, 0, +1} is the sign of the commanded table velocity.
+Each law is a callable ``law(u, direction, outputs) -> (T_A, T_B)`` where
+``direction`` in {-1, 0, +1} is the sign of the commanded table velocity and
+``outputs`` the plant outputs of the current communication point.
 
 * :class:`SingleMotor` — conventional drive (``drive.mode = 0``): T_A = u.
 * :class:`DirectionSplit` — mechanically preloaded double worm drive: motor
@@ -15,6 +16,15 @@ Each law is a callable ``law(u, direction) -> (T_A, T_B)`` where
   the worms slide, each worm's mesh force is fixed by its motor torque, so
   without it the trailing chain would shed its preload (docs/model.md,
   "Preload in motion").
+  This law suits worms that do *not* self-lock.  A self-locking trailing worm
+  cannot be back-driven and its breakaway (at mu_s) exceeds the drag, so the
+  table does not move under it (docs/model.md).
+* :class:`SynchronizedPair` — mechanically preloaded drive with self-locking
+  worms: T_A = u/2 + D, T_B = u/2 - D, where D comes from a second PID that
+  holds the relative motor angle (phi_A - phi_B)/N at its assembly value.
+  Holding the relative angle holds the worms' relative axial and angular
+  position, which is what keeps the mechanical preload while the worms slide;
+  D supplies the leading/trailing friction difference.
 * :class:`ElectricalBias` — two motors, no mechanical preload (Gawronski et
   al. 2000): T_A = u/2 + T_b(u), T_B = u/2 - T_b(u); constant T_b, or fading
   T_b(u) = T_b0 max(0, 1 - |u| / u_fade) so both motors share large demands.
@@ -22,14 +32,17 @@ Each law is a callable ``law(u, direction) -> (T_A, T_B)`` where
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+
+from harness.controllers import DiscretePID, PIDGains
+from harness.encoders import MOTOR_COUNTS, quantize
 
 
 @dataclass(frozen=True)
 class SingleMotor:
     """Conventional drive: all of u on motor A."""
 
-    def __call__(self, u: float, direction: int = 0) -> tuple[float, float]:
+    def __call__(self, u: float, direction: int = 0, outputs=None) -> tuple[float, float]:
         return u, 0.0
 
 
@@ -40,7 +53,7 @@ class DirectionSplit:
     hold_torque: float = 0.0
     drag_torque: float = 0.0
 
-    def __call__(self, u: float, direction: int = 0) -> tuple[float, float]:
+    def __call__(self, u: float, direction: int = 0, outputs=None) -> tuple[float, float]:
         drag = direction * self.drag_torque
         return max(u, 0.0) + self.hold_torque + drag, min(u, 0.0) - self.hold_torque + drag
 
@@ -67,6 +80,49 @@ class ElectricalBias:
             return self.bias_torque
         return self.bias_torque * max(0.0, 1.0 - abs(u) / self.fade_torque)
 
-    def __call__(self, u: float, direction: int = 0) -> tuple[float, float]:
+    def __call__(self, u: float, direction: int = 0, outputs=None) -> tuple[float, float]:
         tb = self.bias(u)
         return 0.5 * u + tb, 0.5 * u - tb
+
+
+@dataclass
+class SynchronizedPair:
+    """Common torque u/2 on both motors plus a differential torque that holds their relative angle.
+
+    ``gains`` act on the relative angle referred to the table, (phi_A - phi_B) / N
+    [rad], measured by the quantised motor encoders; ``offset`` is its
+    assembly value (0 for the model's assembly state).
+    """
+
+    gains: PIDGains
+    total_ratio: float
+    dt: float = 1e-3
+    torque_limit: float = 20.0
+    offset: float = 0.0
+    motor_counts: int = MOTOR_COUNTS
+    _pid: DiscretePID = field(init=False, repr=False)
+
+    def __post_init__(self):
+        self._pid = DiscretePID(self.gains, self.dt, u_max=self.torque_limit)
+
+    def reset(self) -> None:
+        self._pid.reset()
+
+    def __call__(self, u: float, direction: int = 0, outputs=None) -> tuple[float, float]:
+        rel = (quantize(outputs["motorA.angle"], self.motor_counts)
+               - quantize(outputs["motorB.angle"], self.motor_counts)) / self.total_ratio
+        d = self._pid.step(self.offset - rel)
+        return 0.5 * u + d, 0.5 * u - d
+
+    @classmethod
+    def for_plant(cls, motor_inertia: float, total_ratio: float, bandwidth: float = 200.0,
+                  dt: float = 1e-3, torque_limit: float = 20.0) -> "SynchronizedPair":
+        """PID of the differential loop from the motor inertia [kg.m2] for ``bandwidth`` [rad/s].
+
+        The differential mode moves the two motor inertias against the stiff
+        closed chain loop, so a plain inertia design suffices:
+        Kp = 2 J w^2 N, Kd = 4 J w N, Ki = Kp w / 10 (per rad of table-referred angle).
+        """
+        j, w, n = motor_inertia, bandwidth, total_ratio
+        return cls(PIDGains(kp=2 * j * w * w * n, ki=2 * j * w ** 3 * n / 10, kd=4 * j * w * n, tf=1 / (10 * w)),
+                   total_ratio, dt, torque_limit)

@@ -45,6 +45,8 @@ def run_loop(master, config: LoopConfig, reference: Reference, stop_time: float,
     """Co-simulate the loop; return the record (time, inputs, outputs, reference, measured, u, load)."""
     pid = DiscretePID(config.gains, config.step, u_max=config.torque_limit,
                       antiwindup=config.antiwindup, k_ff=config.k_ff)
+    if hasattr(config.law, "reset"):
+        config.law.reset()
     extra = {"reference": [], "measured": [], "u": [], "load": []}
 
     def inputs(t, y):
@@ -52,7 +54,7 @@ def run_loop(master, config: LoopConfig, reference: Reference, stop_time: float,
         meas = feedback_angle(y, config.loop, config.total_ratio, config.motor_counts, config.table_counts)
         u = pid.step(ref - meas, v_ref)
         direction = 0 if abs(v_ref) < 1e-9 else (1 if v_ref > 0 else -1)
-        ta, tb = config.law(u, direction)
+        ta, tb = config.law(u, direction, y)
         tl = load(t) if load is not None else 0.0
         for key, val in (("reference", ref), ("measured", meas), ("u", u), ("load", tl)):
             extra[key].append(val)
@@ -94,19 +96,22 @@ def move_profile(start: float, end: float, t0: float, v_max: float, a_max: float
     return ref
 
 
-def sequence(moves: list[tuple[float, float]], start: float, dwell: float, v_max: float,
-             a_max: float) -> tuple[Reference, list[float]]:
-    """Chain point-to-point moves: ``moves`` is a list of (target [rad], dwell after it [s]).
+def sequence(moves, start: float, v_max: float, a_max: float) -> tuple[Reference, list[float]]:
+    """Chain point-to-point moves from ``start`` [rad].
 
-    Returns the reference and the times at which each target's dwell ends
-    (where the position is read).
+    ``moves`` is a list of ``(target, hold)`` or ``(target, hold, v_max, a_max)``:
+    each move ends at ``target`` [rad] and holds it for ``hold`` [s]; speed
+    [rad/s] and acceleration [rad/s^2] default to the given ones.  Returns
+    the reference and, for each move, the time at which its hold ends.
     """
     segments, read_times = [], []
     t, pos = 0.0, start
-    for target, hold in moves:
-        prof = move_profile(pos, target, t, v_max, a_max)
+    for move in moves:
+        target, hold = move[0], move[1]
+        v, a = (move[2], move[3]) if len(move) > 2 else (v_max, a_max)
+        prof = move_profile(pos, target, t, v, a)
         segments.append((t, prof))
-        t += prof.duration + (hold if hold is not None else dwell)  # type: ignore[attr-defined]
+        t += prof.duration + hold  # type: ignore[attr-defined]
         read_times.append(t)
         pos = target
 

@@ -106,5 +106,5 @@ def test_move_profiles_reach_their_targets():
     prof = move_profile(0.0, 1.0, 0.5, v_max=2.0, a_max=10.0)
     assert prof(0.0) == (0.0, 0.0) and prof(0.5 + prof.duration + 1e-9) == (1.0, 0.0)
     assert prof(0.5 + prof.duration / 2)[0] == pytest.approx(0.5)
-    ref, reads = sequence([(0.2, 0.1), (-0.1, 0.2)], 0.0, 0.1, 1.0, 10.0)
+    ref, reads = sequence([(0.2, 0.1), (-0.1, 0.2, 0.5, 5.0)], 0.0, 1.0, 10.0)
     assert ref(reads[0])[0] == pytest.approx(0.2) and ref(reads[1])[0] == pytest.approx(-0.1)

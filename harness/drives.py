@@ -1,0 +1,57 @@
+"""Named drive configurations for the experiments: plant parameters, torque law and gains.
+
+| name | plant | torque law |
+|---|---|---|
+| ``double`` | drive.mode 1, mechanical preload (defaults) | :class:`SynchronizedPair` |
+| ``ebias`` | drive.mode 1, preload.assemblyForce 0 | :class:`ElectricalBias`, 3 N.m |
+| ``single-b0``, ``single-b5``, ``single-b20`` | drive.mode 0, half-gap 0 / 5 / 20 um | :class:`SingleMotor` |
+
+Gains come from :func:`harness.design.design` (python-control, PM >= 45 deg,
+GM >= 6 dB, largest bandwidth) for the chosen loop.  Experiments run the
+FMU with ``solver.internalStep = EXPERIMENT_STEP`` (docs/results.md gives the
+check that this does not change the measured figures).
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from harness.design import design
+from harness.distribution import ElectricalBias, SingleMotor, SynchronizedPair
+from harness.loop import LoopConfig
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fmu_src"))
+from wormdrive_model import DriveModel  # noqa: E402
+
+#: Internal RK4 step for the experiments [s]: h omega_max ~ 0.75 for the stiffest (pinion and
+#: worm) modes, inside RK4's stability limit 2.8; 25 steps per millisecond instead of 93.
+EXPERIMENT_STEP = 4e-5
+
+DRIVES = {
+    "double": ({"drive.mode": 1}, "sync"),
+    "ebias": ({"drive.mode": 1, "preload.assemblyForce": 0.0}, "bias"),
+    "single-b0": ({"drive.mode": 0, "mesh.backlash": 0.0}, "single"),
+    "single-b5": ({"drive.mode": 0, "mesh.backlash": 5e-6}, "single"),
+    "single-b20": ({"drive.mode": 0, "mesh.backlash": 20e-6}, "single"),
+}
+BIAS_TORQUE = 3.0  # N.m, electrical bias of the 'ebias' drive
+
+
+def make_config(drive: str, loop: str, overrides: dict | None = None, step: float = 1e-3,
+                internal_step: float = EXPERIMENT_STEP, torque_limit: float = 20.0) -> LoopConfig:
+    """A :class:`LoopConfig` for a named drive and loop (``"semi"`` or ``"full"``)."""
+    if drive not in DRIVES:
+        raise ValueError(f"unknown drive {drive!r}; choose from {', '.join(DRIVES)}")
+    base, law_name = DRIVES[drive]
+    plant = {**base, **(overrides or {}), "solver.internalStep": internal_step}
+    model = DriveModel(plant, assemble=False)
+    n = model.i_w * model.rho
+    gains = design(plant, loop, dt=step)["gains"]
+    if law_name == "sync":
+        law = SynchronizedPair.for_plant(model.J_m, n, dt=step, torque_limit=torque_limit)
+    elif law_name == "bias":
+        law = ElectricalBias(BIAS_TORQUE)
+    else:
+        law = SingleMotor()
+    return LoopConfig(gains=gains, law=law, loop=loop, total_ratio=n, torque_limit=torque_limit,
+                      step=step, plant=plant)
