@@ -4,7 +4,7 @@ Every experiment returns a dict of metrics and raw data (angles in arcsec at
 the table, measured by the table angle, i.e. ground truth).  Positions are
 approached in two stages: a fast move to ``approach`` short of the target
 (beyond it on the far side for a negative approach), then a slow final move
-whose deceleration (``SLOW`` a_max x table inertia = 2.3 N.m) stays below the
+whose deceleration (``SLOW`` a_max x table inertia = 0.9 N.m) stays below the
 table's friction torque, so the table comes to rest on the flank that drove
 it; then a hold, at whose end the position is read (mean of the last 20 ms).
 """
@@ -20,8 +20,8 @@ from harness.loop import LoopConfig, run_loop, sequence
 
 ARCSEC = 180.0 * 3600.0 / math.pi
 FAST = (3.0, 10.0)      # rad/s, rad/s^2: rapid traverse of a rotary table (29 r/min)
-SLOW = (2e-3, 0.05)     # final approach
-APPROACH = 3e-4         # rad (62 arcsec): longer than any gap plus wind-up here
+SLOW = (8e-3, 0.02)     # final approach: worm sliding 0.055 m/s (5.5 x Stribeck), table 8 x Stribeck
+APPROACH = 3e-3         # rad (206 arcsec): reaches the slow speed and takes up any gap and wind-up
 HOLD = 0.3              # s
 READ_WINDOW = 0.02      # s
 
