@@ -1,9 +1,17 @@
-"""Command line: ``python -m harness <experiment> [options]``."""
+"""Command line: ``python -m harness <experiment> [options]``.
+
+Every experiment writes ``<out>/<experiment>.json`` (metrics and raw data)
+and PNG plots to ``--out`` (default ``results/<experiment>/``).  Bad
+arguments, a missing or broken FMU and an unwritable output folder give a
+one-line message and exit code 2 (``--debug`` shows the traceback).
+"""
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
+import time
 from pathlib import Path
 
 DEFAULT_FMU = Path("dist") / "DoubleWormDrive.fmu"
@@ -16,34 +24,149 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+class Progress:
+    """A one-line text progress bar on stderr with the estimated time remaining."""
+
+    def __init__(self, label: str, enabled: bool = True):
+        self.label, self.enabled, self.t0 = label, enabled and sys.stderr.isatty(), time.perf_counter()
+
+    def __call__(self, k: int, n: int) -> None:
+        if not self.enabled or n <= 0:
+            return
+        frac = k / n
+        elapsed = time.perf_counter() - self.t0
+        eta = elapsed * (1 - frac) / frac if frac > 0 else float("nan")
+        bar = "#" * int(30 * frac)
+        sys.stderr.write(f"\r{self.label} [{bar:30s}] {100 * frac:5.1f}%  {eta:6.0f} s left")
+        if k >= n:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def _out_dir(args, name: str) -> Path:
+    out = args.out if args.out is not None else Path("results") / name
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise OSError(f"cannot write to output folder {out}: {exc.strerror or exc}") from None
+    return out
+
+
+def _angles(text: str) -> list[float]:
+    try:
+        return [math.radians(float(v)) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated angles in degrees, got {text!r}") from None
+
+
+def _write_json(path: Path, payload: dict) -> None:
+    path.write_text(json.dumps(payload, indent=2, default=float))
+
+
 def _cmd_demo(args) -> int:
     from harness.demo import format_results, run_demo
 
     results = run_demo(args.fmu)
     print(format_results(results))
     if args.out:
-        args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / "demo.json").write_text(json.dumps(results, indent=2))
+        out = _out_dir(args, "demo")
+        _write_json(out / "demo.json", {"cases": results})
+    return 0
+
+
+def _cmd_lost_motion(args) -> int:
+    from harness.drives import make_config
+    from harness.experiments import lost_motion
+    from harness.master import Master
+    from harness.plots import lost_motion_plot
+
+    out = _out_dir(args, "lost-motion")
+    config = make_config(args.drive, args.loop)
+    with Master(args.fmu) as master:
+        result, _ = lost_motion(master, config, args.positions, repeats=args.repeats,
+                                progress=Progress(f"lost-motion {args.drive}/{args.loop}"))
+    payload = {"experiment": "lost-motion", "drive": args.drive, "loop": args.loop,
+               "gains": vars(config.gains), "plant": config.plant, **result}
+    _write_json(out / "lost-motion.json", payload)
+    lost_motion_plot(result, out / "lost-motion.png", f"{args.drive}, {args.loop}-closed loop: "
+                                                      f"lost motion {result['lost_motion_arcsec']:.3f} arcsec")
+    print(f"{args.drive} {args.loop}-closed: lost motion {result['lost_motion_arcsec']:.3f} arcsec "
+          f"({out / 'lost-motion.json'})")
+    return 0
+
+
+def _cmd_iso230(args) -> int:
+    from harness.drives import make_config
+    from harness.experiments import iso230_test
+    from harness.iso230 import rotary_targets
+    from harness.master import Master
+    from harness.plots import iso230_plot
+
+    out = _out_dir(args, "iso230")
+    config = make_config(args.drive, args.loop)
+    targets = args.targets if args.targets else rotary_targets(args.n_targets)
+    with Master(args.fmu) as master:
+        result, _ = iso230_test(master, config, targets, runs=args.runs,
+                                progress=Progress(f"iso230 {args.drive}/{args.loop}"))
+    payload = {"experiment": "iso230", "drive": args.drive, "loop": args.loop, "unit": "arcsec",
+               "gains": vars(config.gains), "plant": config.plant, **result}
+    _write_json(out / "iso230.json", payload)
+    iso230_plot(result, out / "iso230.png", f"ISO 230-2, {args.drive}, {args.loop}-closed loop")
+    print(f"{args.drive} {args.loop}-closed ISO 230-2 [arcsec]: A {result['A']:.3f}  E {result['E']:.3f}  "
+          f"M {result['M']:.3f}  R {result['R']:.3f}  B {result['B']:.3f} ({out / 'iso230.json'})")
     return 0
 
 
 def main(argv=None) -> int:
-    parser = _Parser(prog="python -m harness", description=__doc__)
+    from harness.drives import DRIVES
+
+    parser = _Parser(prog="python -m harness", description=__doc__.splitlines()[0])
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def common(p, name):
+        p.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help=f"plant FMU (default {DEFAULT_FMU})")
+        p.add_argument("--out", type=Path, default=None, help=f"output folder (default results/{name}/)")
+
     demo = sub.add_parser("demo", help="table-load reversal: lost motion of the conventional and double drives")
-    demo.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help=f"plant FMU (default {DEFAULT_FMU})")
-    demo.add_argument("--out", type=Path, default=None, help="folder for demo.json (optional)")
+    common(demo, "demo")
     demo.set_defaults(func=_cmd_demo)
+
+    def drive_args(p):
+        p.add_argument("--drive", choices=list(DRIVES), default="double", help="drive configuration")
+        p.add_argument("--loop", choices=["semi", "full"], default="semi",
+                       help="semi-closed (motor encoder) or fully closed (table encoder)")
+
+    lm = sub.add_parser("lost-motion", help="approach positions from both sides; lost motion in arcsec")
+    common(lm, "lost-motion")
+    drive_args(lm)
+    lm.add_argument("--positions", type=_angles, default=_angles("0,90,200"), help="degrees, comma-separated")
+    lm.add_argument("--repeats", type=int, default=3, help="approaches per side and position")
+    lm.set_defaults(func=_cmd_lost_motion)
+
+    iso = sub.add_parser("iso230", help="ISO 230-2 bidirectional positioning test of the rotary axis")
+    common(iso, "iso230")
+    drive_args(iso)
+    iso.add_argument("--runs", type=int, default=5, help="runs per direction (ISO: 5)")
+    iso.add_argument("--n-targets", type=int, default=9, help="number of targets (>= 8)")
+    iso.add_argument("--targets", type=_angles, default=None, help="explicit targets in degrees")
+    iso.set_defaults(func=_cmd_iso230)
+
     args = parser.parse_args(argv)
     try:
-        if hasattr(args, "fmu") and not args.fmu.is_file():
+        if getattr(args, "repeats", 1) < 1 or getattr(args, "runs", 2) < 2:
+            raise ValueError("--repeats must be >= 1 and --runs >= 2")
+        if not args.fmu.is_file():
             raise FileNotFoundError(f"FMU not found: {args.fmu} (build it with: python build_fmu.py)")
         return args.func(args)
     except Exception as exc:  # noqa: BLE001 - the CLI reports every failure in one line
         if args.debug:
             raise
-        print(f"python -m harness {args.command}: error: {exc}", file=sys.stderr)
+        text = " ".join(str(exc).split())
+        print(f"python -m harness {args.command}: error: {text}", file=sys.stderr)
         return 2
 
 

@@ -41,7 +41,7 @@ def _read(record: np.ndarray, times: list[float], window: float = READ_WINDOW) -
 
 
 def lost_motion(master, config: LoopConfig, positions, repeats: int = 3, approach: float = APPROACH,
-                hold: float = HOLD, progress: Callable[[int, int], None] | None = None) -> dict:
+                hold: float = HOLD, progress: Callable[[int, int], None] | None = None) -> tuple[dict, np.ndarray]:
     """Approach each position from each side ``repeats`` times; lost motion in arcsec.
 
     Lost motion at a position is the mean offset (table angle minus target)
@@ -57,9 +57,7 @@ def lost_motion(master, config: LoopConfig, positions, repeats: int = 3, approac
                 labels.append((p, r, side))
     ref, reads = sequence(moves, positions[0] - approach, *FAST)
     stop = math.ceil(reads[-1] / config.step) * config.step
-    record = run_loop(master, config, ref, round(stop, 9))
-    if progress:
-        progress(1, 1)
+    record = run_loop(master, config, ref, round(stop, 9), progress=progress)
     read = _read(record, reads[1::2])
     offsets = {"+": [[] for _ in positions], "-": [[] for _ in positions]}
     for (p, r, side), angle in zip(labels, read):
@@ -72,7 +70,8 @@ def lost_motion(master, config: LoopConfig, positions, repeats: int = 3, approac
 
 
 def iso230_test(master, config: LoopConfig, targets, runs: int = 5, overrun: float = math.radians(3.0),
-                approach: float = APPROACH, hold: float = HOLD) -> tuple[dict, np.ndarray]:
+                approach: float = APPROACH, hold: float = HOLD,
+                progress: Callable[[int, int], None] | None = None) -> tuple[dict, np.ndarray]:
     """ISO 230-2 linear test cycle: ``runs`` up-and-down passes over ``targets`` [rad] with overrun.
 
     Up passes approach every target from below in increasing order, overrun
@@ -96,7 +95,7 @@ def iso230_test(master, config: LoopConfig, targets, runs: int = 5, overrun: flo
     ref, reads = sequence(moves, start, *FAST)
     read_times = [reads[k] for k, mv in enumerate(moves) if mv[1] > 0]
     stop = math.ceil(reads[-1] / config.step) * config.step
-    record = run_loop(master, config, ref, round(stop, 9))
+    record = run_loop(master, config, ref, round(stop, 9), progress=progress)
     read = _read(record, read_times)
     dev = {"up": np.zeros((len(targets), runs)), "down": np.zeros((len(targets), runs))}
     for (direction, i, j), angle in zip(index, read):

@@ -41,7 +41,7 @@ class LoopConfig:
 
 
 def run_loop(master, config: LoopConfig, reference: Reference, stop_time: float,
-             load: Callable[[float], float] | None = None) -> np.ndarray:
+             load: Callable[[float], float] | None = None, progress=None) -> np.ndarray:
     """Co-simulate the loop; return the record (time, inputs, outputs, reference, measured, u, load)."""
     pid = DiscretePID(config.gains, config.step, u_max=config.torque_limit,
                       antiwindup=config.antiwindup, k_ff=config.k_ff)
@@ -60,7 +60,7 @@ def run_loop(master, config: LoopConfig, reference: Reference, stop_time: float,
             extra[key].append(val)
         return {"motorA.torque": ta, "motorB.torque": tb, "table.loadTorque": tl}
 
-    data = master.run(stop_time, config.step, inputs, parameters=config.plant)
+    data = master.run(stop_time, config.step, inputs, parameters=config.plant, progress=progress)
     return rfn.append_fields(data, list(extra), [np.array(v) for v in extra.values()], usemask=False)
 
 

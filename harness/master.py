@@ -44,7 +44,10 @@ class Master:
         self.fmu_path = Path(fmu_path)
         if not self.fmu_path.is_file():
             raise FileNotFoundError(f"FMU not found: {self.fmu_path}")
-        self.model_description = read_model_description(str(self.fmu_path))
+        try:
+            self.model_description = read_model_description(str(self.fmu_path))
+        except Exception as exc:  # noqa: BLE001 - fmpy raises several types for a broken archive
+            raise ValueError(f"cannot read FMU {self.fmu_path}: {exc}") from None
         if self.model_description.coSimulation is None:
             raise ValueError(f"{self.fmu_path} is not a co-simulation FMU")
         self.variables = {v.name: v for v in self.model_description.modelVariables}
@@ -110,12 +113,14 @@ class Master:
 
     # --- simulation -----------------------------------------------------------
     def run(self, stop_time: float, step: float = 1e-3, inputs: InputFunction | None = None,
-            parameters: Mapping[str, object] | None = None, outputs=None, start_time: float = 0.0) -> np.ndarray:
+            parameters: Mapping[str, object] | None = None, outputs=None, start_time: float = 0.0,
+            progress: Callable[[int, int], None] | None = None) -> np.ndarray:
         """Simulate from ``start_time`` to ``stop_time`` with communication step ``step`` [s].
 
         ``inputs(t, y)`` gives the inputs applied over [t, t + step) from the
-        outputs ``y`` at ``t``.  Returns a structured array with ``time``, the
-        inputs and the outputs at every communication point.
+        outputs ``y`` at ``t``.  ``progress(k, n)``, if given, is called every
+        500 steps.  Returns a structured array with ``time``, the inputs and the
+        outputs at every communication point.
         """
         if self._closed:
             raise RuntimeError("master is closed")
@@ -160,6 +165,8 @@ class Master:
                     row[name] = y[name]
                 if k < n:
                     s.doStep(currentCommunicationPoint=t, communicationStepSize=step)
+                if progress is not None and (k % 500 == 0 or k == n):
+                    progress(k, n)
         except FMICallException as exc:
             where = "initialization" if k is None else f"step {k} (t = {t!r} s)"
             log = "; ".join(self.messages) or "no log message"

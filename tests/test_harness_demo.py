@@ -42,3 +42,40 @@ def test_cli_bad_input_is_one_line_and_exit_code_2(argv):
     proc = subprocess.run([sys.executable, "-m", "harness", *argv], capture_output=True, text=True)
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+
+
+def test_cli_lost_motion_writes_json_with_raw_data_and_a_plot(plant_fmu, tmp_path):
+    import json
+    out = tmp_path / "lm"
+    assert main(["lost-motion", "--fmu", str(plant_fmu), "--drive", "single-b5", "--positions", "0",
+                 "--repeats", "1", "--out", str(out)]) == 0
+    payload = json.loads((out / "lost-motion.json").read_text())
+    assert payload["drive"] == "single-b5" and payload["loop"] == "semi"
+    assert len(payload["offsets_plus_side_arcsec"][0]) == 1 and "lost_motion_arcsec" in payload
+    assert (out / "lost-motion.png").stat().st_size > 0
+
+
+def test_cli_iso230_writes_raw_positions_that_recompute_the_metrics(plant_fmu, tmp_path):
+    import json
+
+    from harness.iso230 import evaluate
+    out = tmp_path / "iso"
+    assert main(["iso230", "--fmu", str(plant_fmu), "--drive", "single-b0", "--targets", "0,1.5",
+                 "--runs", "2", "--out", str(out)]) == 0
+    payload = json.loads((out / "iso230.json").read_text())
+    again = evaluate(payload["deviations_up_arcsec"], payload["deviations_down_arcsec"])
+    assert again["A"] == payload["A"] and again["B"] == payload["B"]
+    assert (out / "iso230.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize("argv", [["lost-motion", "--repeats", "0"], ["iso230", "--runs", "1"],
+                                  ["lost-motion", "--out", "/proc/forbidden"], ["iso230", "--targets", "a,b"]])
+def test_cli_bad_experiment_arguments_exit_2(plant_fmu, argv, capsys):
+    code = None
+    try:
+        code = main([*argv, "--fmu", str(plant_fmu)])
+    except SystemExit as exc:  # argparse errors exit directly
+        code = exc.code
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1

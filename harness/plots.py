@@ -1,0 +1,70 @@
+"""Matplotlib figures of the experiments (PNG files; the Agg backend, no display needed)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def iso230_plot(result: dict, path: Path, title: str = "") -> Path:
+    """ISO 230-2 report plot: mean deviation per direction with +-2s bands against target."""
+    t = np.asarray(result["targets_deg"])
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for key, s_key, label, color in (("mean_up", "s_up", "approach +", "tab:blue"),
+                                     ("mean_down", "s_down", "approach -", "tab:red")):
+        m, s = np.asarray(result[key]), np.asarray(result[s_key])
+        ax.plot(t, m, "o-", color=color, label=f"mean deviation, {label}")
+        ax.fill_between(t, m - 2 * s, m + 2 * s, color=color, alpha=0.2, label=f"+-2s, {label}")
+    ax.plot(t, result["mean"], "k--", lw=1, label="mean bidirectional")
+    ax.axhline(0.0, color="grey", lw=0.5)
+    ax.set_xlabel("target [deg]")
+    ax.set_ylabel("deviation [arcsec]")
+    ax.set_title(title or "ISO 230-2 bidirectional positioning")
+    text = (f"A = {result['A']:.2f}\"   E = {result['E']:.2f}\"   M = {result['M']:.2f}\"   "
+            f"R = {result['R']:.2f}\"   B = {result['B']:.2f}\"")
+    ax.text(0.01, 0.02, text, transform=ax.transAxes, fontsize=9)
+    ax.legend(fontsize=8, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def lost_motion_plot(result: dict, path: Path, title: str = "") -> Path:
+    """Offsets after approaches from each side, per position."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    pos = np.asarray(result["positions_deg"])
+    for key, label, marker in (("offsets_plus_side_arcsec", "from the + side", "v"),
+                               ("offsets_minus_side_arcsec", "from the - side", "^")):
+        for p, vals in zip(pos, result[key]):
+            ax.plot([p] * len(vals), vals, marker, color="tab:red" if "plus" in key else "tab:blue",
+                    label=label if p == pos[0] else None)
+    ax.axhline(0.0, color="grey", lw=0.5)
+    ax.set_xlabel("position [deg]")
+    ax.set_ylabel("table angle - target [arcsec]")
+    ax.set_title(title or f"lost motion {result['lost_motion_arcsec']:.3f} arcsec")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def time_plot(record: np.ndarray, path: Path, names=("reference", "table.angle"), scale: float = 1.0,
+              ylabel: str = "", title: str = "") -> Path:
+    """Time histories of ``names`` from a co-simulation record."""
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for name in names:
+        ax.plot(record["time"], record[name] * scale, label=name, lw=1)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
