@@ -474,7 +474,9 @@ class DriveModel:
         (z_A, theta_1, theta_2, theta_3, z_B) and the worm friction forces
         that hold the worms, with mesh A on its +1 flank and mesh B on -1.
         The friction elements start with the strain that carries those
-        forces, clipped to mu_s N where the worm cannot self-lock.
+        forces, clipped to mu_s N where the worm cannot self-lock.  If the
+        preload is too weak to close the gaps against the axial supports, the
+        drive assembles with both gear meshes open (:meth:`_assemble_open`).
         """
         ia, ib = self.chain_coords(0), self.chain_coords(1)
         unknown_q = [ia["z"], ia["p"], 0, ib["p"], ib["z"]]
@@ -500,20 +502,33 @@ class DriveModel:
             d = self.derivatives(xx, inputs=(0.0, 0.0, 0.0), friction_override=(yv[5], yv[6], 0.0))
             return [self.masses[k] * d[2 * k + 1] for k in range(self.n_coords)], xx
 
-        steps = [1e-10] * 5 + [1e-4, 1e-4]
-        for _ in range(20):
-            r0, xx = residual(y)
-            jac = [[0.0] * 7 for _ in range(7)]
-            for j in range(7):
-                yj = list(y)
-                yj[j] += steps[j]
-                rj, _ = residual(yj)
-                for i in range(7):
-                    jac[i][j] = (rj[i] - r0[i]) / steps[j]
-            dy = solve(jac, [-v for v in r0])
-            y = [a + b for a, b in zip(y, dy)]
-            if all(abs(d) <= 1e-13 + 1e-12 * abs(v) for d, v in zip(dy[:5], y[:5])):
-                break
+        # finite-difference steps well inside the contact: the forces are piecewise linear and a
+        # step larger than the expected deflection would cross into the backlash gap
+        dz = 1e-3 * min(d_w, d_g)
+        steps = [dz, dz / self.r1, dz / self.r1, dz / self.r1, dz] + [1e-6 * self.F0] * 2
+        try:
+            for _ in range(20):
+                r0, xx = residual(y)
+                jac = [[0.0] * 7 for _ in range(7)]
+                for j in range(7):
+                    yj = list(y)
+                    yj[j] += steps[j]
+                    rj, _ = residual(yj)
+                    for i in range(7):
+                        jac[i][j] = (rj[i] - r0[i]) / steps[j]
+                dy = solve(jac, [-v for v in r0])
+                y = [a + b for a, b in zip(y, dy)]
+                if all(abs(d) <= 1e-13 + 1e-12 * abs(v) for d, v in zip(dy[:5], y[:5])):
+                    break
+            out: dict = {}
+            _, xx = residual(y)
+            self.derivatives(xx, inputs=(0.0, 0.0, 0.0), friction_override=(y[5], y[6], 0.0), out=out)
+            preloaded = (out["meshA.contact"], out["meshB.contact"]) == (1, -1)
+        except ValueError:
+            preloaded = False
+        if not preloaded:
+            self._assemble_open()
+            return
         _, xx = residual(y)
         self.x = xx
         self.slip = [0.0, 0.0, 0.0]
@@ -530,6 +545,30 @@ class DriveModel:
                 self.slip[c + 1] = xs - ff / self.k_s
             else:
                 self.slip[c + 1] = xs
+
+    def _assemble_open(self) -> None:
+        """Assembly state when the preload cannot close the gear-mesh gaps.
+
+        The spring pushes the worms apart against their axial supports only:
+        z_A = -z_B = F_0 / (k_ax + 2 k_p); each wheel follows its worm through
+        the (closed, force-free) worm mesh and both gear meshes stay open.
+        Raises ``ValueError`` if that state is not consistent either.
+        """
+        ia, ib = self.chain_coords(0), self.chain_coords(1)
+        zc = self.F0 / (self.k_ax + 2.0 * self.k_p)
+        x = [0.0] * (2 * self.n_coords)
+        for cc, sgn in ((ia, 1.0), (ib, -1.0)):
+            x[2 * cc["z"]] = sgn * zc
+            x[2 * cc["p"]] = sgn * zc / self.r_wh
+        out: dict = {}
+        self.derivatives(x, inputs=(0.0, 0.0, 0.0), friction_override=(0.0, 0.0, 0.0), out=out)
+        if out["meshA.contact"] != 0 or out["meshB.contact"] != 0:
+            raise ValueError("no assembly equilibrium found: the preload neither closes the gear-mesh gaps "
+                             "consistently nor leaves them open; check preload.assemblyForce, "
+                             "worm.axialStiffness and mesh.backlash")
+        self.x = x
+        self.slip = [0.0] + [self.rc * x[2 * cc["phi"]] - self.sl * (x[2 * cc["z"]] - self.r_wh * x[2 * cc["p"]])
+                             for cc in (ia, ib)]
 
     # ------------------------------------------------------------------
     # State snapshots
