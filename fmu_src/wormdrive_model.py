@@ -39,6 +39,8 @@ from wormdrive_params import PRESETS, validate
 STEP_RULE_FACTOR = 0.2
 #: Internal steps are 1 ms divided by a whole number, so common communication steps are multiples.
 STEP_RULE_BASE = 1e-3
+#: Preload forces below this [N] start the drive undeformed instead of solving the assembly.
+MIN_ASSEMBLY_FORCE = 1e-6
 #: A state component beyond this magnitude is treated as divergence.
 DIVERGENCE_BOUND = 1e8
 
@@ -168,7 +170,9 @@ class DriveModel:
         else:
             h_raw = STEP_RULE_FACTOR / self.omega_max
             self.h = STEP_RULE_BASE / math.ceil(STEP_RULE_BASE / h_raw)
-        if assemble and self.F0 > 0.0:
+        # below a micronewton the preload deflects nothing measurable (and the Newton steps,
+        # scaled to the deflections, would underflow): start undeformed
+        if assemble and self.F0 > MIN_ASSEMBLY_FORCE:
             self.assemble()
 
     # ------------------------------------------------------------------
@@ -547,25 +551,31 @@ class DriveModel:
                 self.slip[c + 1] = xs
 
     def _assemble_open(self) -> None:
-        """Assembly state when the preload cannot close the gear-mesh gaps.
+        """Assembly state when the preload cannot close the gaps of the force path.
 
-        The spring pushes the worms apart against their axial supports only:
-        z_A = -z_B = F_0 / (k_ax + 2 k_p); each wheel follows its worm through
-        the (closed, force-free) worm mesh and both gear meshes stay open.
-        Raises ``ValueError`` if that state is not consistent either.
+        The spring pushes the worms apart against their axial supports only,
+        z_A = -z_B = F_0 / (k_ax + 2 k_p), and each wheel/small gear rests where
+        neither its worm mesh nor its gear mesh carries force: inside both
+        gaps, at the middle of their overlap (table at 0).  Raises
+        ``ValueError`` if the gaps do not overlap, i.e. no force-free state exists.
         """
         ia, ib = self.chain_coords(0), self.chain_coords(1)
         zc = self.F0 / (self.k_ax + 2.0 * self.k_p)
         x = [0.0] * (2 * self.n_coords)
         for cc, sgn in ((ia, 1.0), (ib, -1.0)):
-            x[2 * cc["z"]] = sgn * zc
-            x[2 * cc["p"]] = sgn * zc / self.r_wh
-        out: dict = {}
-        self.derivatives(x, inputs=(0.0, 0.0, 0.0), friction_override=(0.0, 0.0, 0.0), out=out)
-        if out["meshA.contact"] != 0 or out["meshB.contact"] != 0:
-            raise ValueError("no assembly equilibrium found: the preload neither closes the gear-mesh gaps "
-                             "consistently nor leaves them open; check preload.assemblyForce, "
-                             "worm.axialStiffness and mesh.backlash")
+            z = sgn * zc
+            theta = 0.0
+            for _ in range(3):  # the STE depends weakly on the angle through the mesh phase
+                eps, _ = self.ste(self.mesh_phase(theta, 0.0)) if self.ste_harmonics else (0.0, 0.0)
+                lo = max((eps - self.b) / self.r1, (z - self.b_w) / self.r_wh)
+                hi = min((eps + self.b) / self.r1, (z + self.b_w) / self.r_wh)
+                if lo > hi:
+                    raise ValueError("no assembly equilibrium found: the preload closes no consistent contact "
+                                     "and the gaps leave no force-free position; check preload.assemblyForce, "
+                                     "worm.axialStiffness, mesh.backlash and worm.backlash")
+                theta = 0.5 * (lo + hi)
+            x[2 * cc["z"]] = z
+            x[2 * cc["p"]] = theta
         self.x = x
         self.slip = [0.0] + [self.rc * x[2 * cc["phi"]] - self.sl * (x[2 * cc["z"]] - self.r_wh * x[2 * cc["p"]])
                              for cc in (ia, ib)]

@@ -37,7 +37,8 @@ def parameter_sets(draw):
     }
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=int(__import__("os").environ.get("DWD_HYPOTHESIS_EXAMPLES", "25")), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(parameter_sets(), st.floats(-5.0, 5.0), st.floats(-5.0, 5.0), st.floats(-500.0, 500.0))
 def test_random_valid_parameters_give_finite_outputs(params, ta, tb, tl):
     model = DriveModel(params)
