@@ -14,6 +14,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 DEFAULT_FMU = Path("dist") / "DoubleWormDrive.fmu"
 
 
@@ -120,6 +122,33 @@ def _cmd_iso230(args) -> int:
     return 0
 
 
+def _cmd_reversal(args) -> int:
+    from harness.drives import make_config
+    from harness.experiments import ARCSEC, reversal
+    from harness.master import Master
+    from harness.plots import time_plot
+
+    out = _out_dir(args, "reversal")
+    config = make_config(args.drive, args.loop)
+    with Master(args.fmu) as master:
+        result, record = reversal(master, config, args.kind, amplitude=math.radians(args.amplitude),
+                                  cycles=args.cycles, progress=Progress(f"reversal {args.drive}/{args.loop}"))
+    payload = {"experiment": "reversal", "drive": args.drive, "loop": args.loop,
+               "gains": vars(config.gains), "plant": config.plant, **result,
+               "time_s": record["time"].tolist(), "reference_arcsec": (record["reference"] * ARCSEC).tolist(),
+               "table_angle_arcsec": (record["table.angle"] * ARCSEC).tolist()}
+    _write_json(out / "reversal.json", payload)
+    err = np.array(payload["reference_arcsec"]) - np.array(payload["table_angle_arcsec"])
+    rec = np.zeros(len(err), dtype=[("time", float), ("tracking error", float)])
+    rec["time"], rec["tracking error"] = record["time"], err
+    time_plot(rec, out / "reversal.png", names=("tracking error",), ylabel="arcsec",
+              title=f"{args.kind} reversal, {args.drive}, {args.loop}-closed loop")
+    print(f"{args.drive} {args.loop}-closed {args.kind}: spike {result['spike_max_arcsec']:.3f} arcsec, "
+          f"delay {result['delay_mean_s'] * 1e3:.1f} ms, RMS {result['rms_error_arcsec']:.3f} arcsec "
+          f"({out / 'reversal.json'})")
+    return 0
+
+
 def main(argv=None) -> int:
     from harness.drives import DRIVES
 
@@ -155,10 +184,18 @@ def main(argv=None) -> int:
     iso.add_argument("--targets", type=_angles, default=None, help="explicit targets in degrees")
     iso.set_defaults(func=_cmd_iso230)
 
+    rev = sub.add_parser("reversal", help="sine or triangle tracking with reversals: spike, delay, RMS error")
+    common(rev, "reversal")
+    drive_args(rev)
+    rev.add_argument("--kind", choices=["sine", "triangle"], default="sine", help="reference shape")
+    rev.add_argument("--amplitude", type=float, default=0.5, help="amplitude [deg]")
+    rev.add_argument("--cycles", type=int, default=2, help="number of cycles")
+    rev.set_defaults(func=_cmd_reversal)
+
     args = parser.parse_args(argv)
     try:
-        if getattr(args, "repeats", 1) < 1 or getattr(args, "runs", 2) < 2:
-            raise ValueError("--repeats must be >= 1 and --runs >= 2")
+        if getattr(args, "repeats", 1) < 1 or getattr(args, "runs", 2) < 2 or getattr(args, "cycles", 1) < 1:
+            raise ValueError("--repeats and --cycles must be >= 1 and --runs >= 2")
         if not args.fmu.is_file():
             raise FileNotFoundError(f"FMU not found: {args.fmu} (build it with: python build_fmu.py)")
         return args.func(args)

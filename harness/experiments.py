@@ -105,3 +105,60 @@ def iso230_test(master, config: LoopConfig, targets, runs: int = 5, overrun: flo
               "deviations_up_arcsec": dev["up"].tolist(), "deviations_down_arcsec": dev["down"].tolist()}
     result.update({k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in metrics.items()})
     return result, record
+
+
+def sine_reference(amplitude: float, frequency: float):
+    """theta = A sin(2 pi f t) [rad] and its velocity."""
+    w = 2 * math.pi * frequency
+
+    def ref(t: float) -> tuple[float, float]:
+        return amplitude * math.sin(w * t), amplitude * w * math.cos(w * t)
+
+    return ref
+
+
+def triangle_reference(amplitude: float, speed: float, accel: float, cycles: int):
+    """Triangular reference between -A and +A at ``speed`` [rad/s], reversals rounded by ``accel``."""
+    moves = [(amplitude, 0.0)] + [(-amplitude, 0.0), (amplitude, 0.0)] * cycles
+    ref, reads = sequence(moves, 0.0, speed, accel)
+    return ref, reads[-1]
+
+
+def reversal(master, config: LoopConfig, kind: str = "sine", amplitude: float = math.radians(0.5),
+             frequency: float = 0.5, speed: float = 0.02, accel: float = 1.0, cycles: int = 2,
+             window: float = 0.1, progress=None) -> tuple[dict, np.ndarray]:
+    """Track a sine or triangle with direction reversals; spike, delay and RMS error in arcsec / s."""
+    from harness.metrics import reversal_metrics
+
+    if kind == "sine":
+        ref = sine_reference(amplitude, frequency)
+        stop = cycles / frequency
+    elif kind == "triangle":
+        ref, stop = triangle_reference(amplitude, speed, accel, cycles)
+    else:
+        raise ValueError(f"reference kind must be 'sine' or 'triangle', not {kind!r}")
+    stop = round(math.ceil(stop / config.step) * config.step, 9)
+    record = run_loop(master, config, ref, stop, progress=progress)
+    v_ref = np.array([ref(t)[1] for t in record["time"]])
+    m = reversal_metrics(record["time"], record["reference"] * ARCSEC, record["table.angle"] * ARCSEC,
+                         v_ref, window=window)
+    result = {"kind": kind, "amplitude_deg": math.degrees(amplitude), "window_s": window,
+              "reversal_times_s": m["reversal_times_s"], "spikes_arcsec": m["spikes"], "delays_s": m["delays_s"],
+              "spike_max_arcsec": m["spike_max"], "delay_mean_s": m["delay_mean_s"],
+              "delay_threshold_arcsec": m["threshold"], "rms_error_arcsec": m["rms_error"]}
+    return result, record
+
+
+def hold_at_rest(master, config: LoopConfig, target: float = 1e-3, settle: float = 1.0, observe: float = 1.0,
+                 progress=None) -> tuple[dict, np.ndarray]:
+    """Move to ``target``, wait ``settle`` s, then look for a limit cycle over ``observe`` s (arcsec, s)."""
+    from harness.metrics import limit_cycle
+
+    ref, reads = sequence([(target, settle + observe)], 0.0, *SLOW)
+    stop = round(math.ceil(reads[-1] / config.step) * config.step, 9)
+    record = run_loop(master, config, ref, stop, progress=progress)
+    sel = record["time"] >= reads[-1] - observe
+    lc = limit_cycle(record["time"][sel], record["table.angle"][sel] * ARCSEC, min_amplitude=0.01)
+    return {"target_deg": math.degrees(target), "amplitude_arcsec": lc["amplitude"], "period_s": lc["period_s"],
+            "limit_cycle": lc["oscillating"],
+            "mean_error_arcsec": float(np.mean((target - record["table.angle"][sel]) * ARCSEC))}, record

@@ -79,3 +79,17 @@ def test_cli_bad_experiment_arguments_exit_2(plant_fmu, argv, capsys):
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
+
+
+def test_cli_reversal_reports_spike_delay_and_rms(plant_fmu, tmp_path):
+    import json
+    out = tmp_path / "rev"
+    assert main(["reversal", "--fmu", str(plant_fmu), "--drive", "single-b20", "--cycles", "1",
+                 "--out", str(out)]) == 0
+    payload = json.loads((out / "reversal.json").read_text())
+    assert len(payload["spikes_arcsec"]) == 2 and len(payload["time_s"]) == len(payload["table_angle_arcsec"])
+    gap = 2 * 20e-6 / 0.5412629495726833 * 180 * 3600 / 3.141592653589793
+    # after a reversal the motor crosses the gap before the table follows: the spike is at least
+    # half the gap (the table lags by b / r_b2 on each side) and the table waits out a dead time
+    assert payload["spike_max_arcsec"] > 0.5 * gap and payload["delay_mean_s"] > 0
+    assert (out / "reversal.png").stat().st_size > 0
