@@ -1,7 +1,8 @@
 """Torque-distribution laws: controller output u [N.m] -> (motorA.torque, motorB.torque).
 
 Each law is a callable ``law(u, direction, outputs) -> (T_A, T_B)`` where
-``direction`` in {-1, 0, +1} is the sign of the commanded table velocity and
+``direction`` in [-1, +1] is the sign of the commanded table velocity (faded
+near standstill if the loop asks for it, see ``LoopConfig.ff_fade_speed``) and
 ``outputs`` the plant outputs of the current communication point.
 
 * :class:`SingleMotor` — conventional drive (``drive.mode = 0``): T_A = u.
@@ -20,11 +21,15 @@ Each law is a callable ``law(u, direction, outputs) -> (T_A, T_B)`` where
   cannot be back-driven and its breakaway (at mu_s) exceeds the drag, so the
   table does not move under it (docs/model.md).
 * :class:`SynchronizedPair` — mechanically preloaded drive with self-locking
-  worms: T_A = u/2 + D, T_B = u/2 - D, where D comes from a second PID that
-  holds the relative motor angle (phi_A - phi_B)/N at its assembly value.
-  Holding the relative angle holds the worms' relative axial and angular
-  position, which is what keeps the mechanical preload while the worms slide;
-  D supplies the leading/trailing friction difference.
+  worms: T_A = u/2 + D + T_hold + d F_drag, T_B = u/2 - D - T_hold + d F_drag,
+  where D comes from a second PID that holds the relative motor angle
+  (phi_A - phi_B)/N at its assembly value.  Holding the relative angle holds
+  the worms' relative axial and angular position, which is what keeps the
+  mechanical preload while the worms slide.  T_hold and F_drag (as in
+  DirectionSplit) are optional friction feed-forward: in steady sliding the
+  leading worm needs P_w0 r_w (tan l + mu') and the trailing one
+  P_w0 r_w (mu' - tan l), i.e. a common F_drag = mu' P_w0 r_w in the direction
+  of motion and a constant difference T_hold = P_w0 r_w tan l.
 * :class:`ElectricalBias` — two motors, no mechanical preload (Gawronski et
   al. 2000): T_A = u/2 + T_b(u), T_B = u/2 - T_b(u); constant T_b, or fading
   T_b(u) = T_b0 max(0, 1 - |u| / u_fade) so both motors share large demands.
@@ -100,6 +105,8 @@ class SynchronizedPair:
     torque_limit: float = 20.0
     offset: float = 0.0
     motor_counts: int = MOTOR_COUNTS
+    hold_torque: float = 0.0
+    drag_torque: float = 0.0
     _pid: DiscretePID = field(init=False, repr=False)
 
     def __post_init__(self):
@@ -111,18 +118,23 @@ class SynchronizedPair:
     def __call__(self, u: float, direction: int = 0, outputs=None) -> tuple[float, float]:
         rel = (quantize(outputs["motorA.angle"], self.motor_counts)
                - quantize(outputs["motorB.angle"], self.motor_counts)) / self.total_ratio
-        d = self._pid.step(self.offset - rel)
-        return 0.5 * u + d, 0.5 * u - d
+        d = self._pid.step(self.offset - rel) + self.hold_torque
+        common = 0.5 * u + direction * self.drag_torque
+        return common + d, common - d
 
     @classmethod
     def for_plant(cls, motor_inertia: float, total_ratio: float, bandwidth: float = 200.0,
-                  dt: float = 1e-3, torque_limit: float = 20.0) -> "SynchronizedPair":
+                  dt: float = 1e-3, torque_limit: float = 20.0, feed_forward: DirectionSplit | None = None
+                  ) -> "SynchronizedPair":
         """PID of the differential loop from the motor inertia [kg.m2] for ``bandwidth`` [rad/s].
 
         The differential mode moves the two motor inertias against the stiff
         closed chain loop, so a plain inertia design suffices:
         Kp = 2 J w^2 N, Kd = 4 J w N, Ki = Kp w / 10 (per rad of table-referred angle).
+        ``feed_forward`` (a :class:`DirectionSplit` from the plant) supplies the
+        holding and drag torques.
         """
         j, w, n = motor_inertia, bandwidth, total_ratio
+        ff = feed_forward or DirectionSplit()
         return cls(PIDGains(kp=2 * j * w * w * n, ki=2 * j * w ** 3 * n / 10, kd=4 * j * w * n, tf=1 / (10 * w)),
-                   total_ratio, dt, torque_limit)
+                   total_ratio, dt, torque_limit, hold_torque=ff.hold_torque, drag_torque=ff.drag_torque)

@@ -3,6 +3,7 @@
 | name | plant | torque law |
 |---|---|---|
 | ``double`` | drive.mode 1, mechanical preload (defaults) | :class:`SynchronizedPair` |
+| ``double-ff`` | the same | :class:`SynchronizedPair` with friction feed-forward |
 | ``ebias`` | drive.mode 1, preload.assemblyForce 0 | :class:`ElectricalBias`, 3 N.m |
 | ``single-b0``, ``single-b5``, ``single-b20`` | drive.mode 0, half-gap 0 / 5 / 20 um | :class:`SingleMotor` |
 
@@ -17,7 +18,7 @@ import sys
 from pathlib import Path
 
 from harness.design import design
-from harness.distribution import ElectricalBias, SingleMotor, SynchronizedPair
+from harness.distribution import DirectionSplit, ElectricalBias, SingleMotor, SynchronizedPair
 from harness.loop import LoopConfig
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fmu_src"))
@@ -29,6 +30,7 @@ EXPERIMENT_STEP = 4e-5
 
 DRIVES = {
     "double": ({"drive.mode": 1}, "sync"),
+    "double-ff": ({"drive.mode": 1}, "sync-ff"),
     "ebias": ({"drive.mode": 1, "preload.assemblyForce": 0.0}, "bias"),
     "single-b0": ({"drive.mode": 0, "mesh.backlash": 0.0}, "single"),
     "single-b5": ({"drive.mode": 0, "mesh.backlash": 5e-6}, "single"),
@@ -47,8 +49,12 @@ def make_config(drive: str, loop: str, overrides: dict | None = None, step: floa
     model = DriveModel(plant, assemble=False)
     n = model.i_w * model.rho
     gains = design(plant, loop, dt=step)["gains"]
-    if law_name == "sync":
-        law = SynchronizedPair.for_plant(model.J_m, n, dt=step, torque_limit=torque_limit)
+    if law_name in ("sync", "sync-ff"):
+        ff = None
+        if law_name == "sync-ff":
+            worm_force = DriveModel(plant).outputs()["wormA.force"]  # preload at assembly
+            ff = DirectionSplit.for_plant(model.params, worm_force)
+        law = SynchronizedPair.for_plant(model.J_m, n, dt=step, torque_limit=torque_limit, feed_forward=ff)
     elif law_name == "bias":
         law = ElectricalBias(BIAS_TORQUE)
     else:

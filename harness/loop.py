@@ -38,6 +38,9 @@ class LoopConfig:
     table_counts: int = TABLE_COUNTS
     step: float = 1e-3
     plant: dict = field(default_factory=dict)
+    #: speed [rad/s] below which the direction signal passed to the law fades linearly to 0
+    #: (0: a pure sign); it scales direction-dependent friction feed-forward near a stop
+    ff_fade_speed: float = 0.0
 
 
 def run_loop(master, config: LoopConfig, reference: Reference, stop_time: float,
@@ -53,7 +56,10 @@ def run_loop(master, config: LoopConfig, reference: Reference, stop_time: float,
         ref, v_ref = reference(t)
         meas = feedback_angle(y, config.loop, config.total_ratio, config.motor_counts, config.table_counts)
         u = pid.step(ref - meas, v_ref)
-        direction = 0 if abs(v_ref) < 1e-9 else (1 if v_ref > 0 else -1)
+        if config.ff_fade_speed > 0:
+            direction = max(-1.0, min(1.0, v_ref / config.ff_fade_speed))
+        else:
+            direction = 0 if abs(v_ref) < 1e-9 else (1 if v_ref > 0 else -1)
         ta, tb = config.law(u, direction, y)
         tl = load(t) if load is not None else 0.0
         for key, val in (("reference", ref), ("measured", meas), ("u", u), ("load", tl)):
