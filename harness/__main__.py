@@ -149,6 +149,32 @@ def _cmd_reversal(args) -> int:
     return 0
 
 
+def _cmd_preload(args) -> int:
+    from harness.experiments import preload_sweep
+    from harness.master import Master
+    from harness.plots import preload_plot
+
+    out = _out_dir(args, "preload")
+    with Master(args.fmu) as master:
+        result = preload_sweep(master, args.preloads, args.steady_load, args.disturbance,
+                               frequency=args.frequency, backlash=args.backlash * 1e-6,
+                               threshold=args.threshold, progress=Progress("preload sweep"))
+    _write_json(out / "preload.json", {"experiment": "preload", **result})
+    preload_plot(result, out / "preload.png")
+    found = result["smallest_sufficient_preload_N"]
+    print(f"load {args.steady_load:g} +- {args.disturbance:g} N.m: smallest sufficient preload "
+          f"{'none in the sweep' if found is None else f'{found:g} N'} (analytic {result['analytic_preload_N']:.0f} N) "
+          f"({out / 'preload.json'})")
+    return 0
+
+
+def _numbers(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+
+
 def main(argv=None) -> int:
     from harness.drives import DRIVES
 
@@ -192,10 +218,23 @@ def main(argv=None) -> int:
     rev.add_argument("--cycles", type=int, default=2, help="number of cycles")
     rev.set_defaults(func=_cmd_reversal)
 
+    pre = sub.add_parser("preload", help="preload sufficiency: lost motion under steady + alternating table load")
+    common(pre, "preload")
+    pre.add_argument("--preloads", type=_numbers, default=_numbers("500,800,1000,1100,1200,1500,2000"),
+                     help="assembly forces [N], comma-separated")
+    pre.add_argument("--steady-load", type=float, default=-400.0, help="steady table torque [N.m]")
+    pre.add_argument("--disturbance", type=float, default=200.0, help="alternating torque amplitude [N.m]")
+    pre.add_argument("--frequency", type=float, default=10.0, help="disturbance frequency [Hz]")
+    pre.add_argument("--backlash", type=float, default=10.0, help="gear-mesh half-gap b [um]")
+    pre.add_argument("--threshold", type=float, default=0.5, help="lost-motion threshold [arcsec]")
+    pre.set_defaults(func=_cmd_preload)
+
     args = parser.parse_args(argv)
     try:
         if getattr(args, "repeats", 1) < 1 or getattr(args, "runs", 2) < 2 or getattr(args, "cycles", 1) < 1:
             raise ValueError("--repeats and --cycles must be >= 1 and --runs >= 2")
+        if args.command == "preload" and (not args.preloads or min(args.preloads) < 0 or args.frequency <= 0):
+            raise ValueError("--preloads must be non-negative forces and --frequency positive")
         if not args.fmu.is_file():
             raise FileNotFoundError(f"FMU not found: {args.fmu} (build it with: python build_fmu.py)")
         return args.func(args)

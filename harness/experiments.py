@@ -162,3 +162,96 @@ def hold_at_rest(master, config: LoopConfig, target: float = 1e-3, settle: float
     return {"target_deg": math.degrees(target), "amplitude_arcsec": lc["amplitude"], "period_s": lc["period_s"],
             "limit_cycle": lc["oscillating"],
             "mean_error_arcsec": float(np.mean((target - record["table.angle"][sel]) * ARCSEC))}, record
+
+
+def preload_sweep(master, preloads, steady_load: float, disturbance: float, frequency: float = 10.0,
+                  cycles: int = 4, ramp: float = 0.1, backlash: float = 10e-6, threshold: float = 0.5,
+                  step: float = 1e-3, progress=None) -> dict:
+    """Lost motion of the double drive under a steady plus alternating table load, against the preload.
+
+    Both motors are unpowered: the self-locking worms hold, so no controller
+    takes part.  The table load ramps (cosine, ``ramp`` s) to ``steady_load``
+    [N.m] and then alternates by +-``disturbance`` at ``frequency`` [Hz], like a
+    milling cutter's tooth-pass torque.  Lost motion is the table's
+    peak-to-peak angle over the last two cycles minus the elastic part
+    2 disturbance / K (K: the drive's table stiffness with every contact
+    closed, the worms stuck and the table bearing sliding, from the model's
+    linearisation), in arcsec.  A preload is sufficient when neither mesh
+    leaves its flank and the lost motion is below ``threshold``.  (A very small
+    preload can also show little lost motion: the loaded deflection then
+    exceeds the gap and mesh B closes on its *other* flank; that case counts as
+    separated.)
+
+    The analytic estimate is :func:`analytic_min_preload`.
+    """
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fmu_src"))
+    from wormdrive_model import DriveModel
+
+    t1 = ramp + 0.05
+    stop = round(t1 + cycles / frequency, 9)
+    w = 2 * math.pi * frequency
+
+    def load(t):
+        base = steady_load * (0.5 - 0.5 * math.cos(math.pi * min(t / ramp, 1.0)))
+        return base + (disturbance * math.sin(w * (t - t1)) if t > t1 else 0.0)
+
+    rows = []
+    for n, f0 in enumerate(preloads):
+        params = {"drive.mode": 1, "mesh.backlash": backlash, "preload.assemblyForce": float(f0),
+                  "solver.internalStep": 4e-5}
+        model = DriveModel(params)
+        p0 = model.outputs()["meshA.force"]
+        # elastic reference: worms stuck (they self-lock), table bearing sliding (the load is far above it)
+        sliding_table = DriveModel({**params, "table.coulombTorque": 0.0, "table.staticTorque": 0.0}, assemble=False)
+        kmat = np.array(sliding_table.stiffness_matrix())
+        stiffness = 1.0 / np.linalg.solve(kmat, np.eye(len(kmat))[0])[0]
+        data = master.run(stop, step, lambda t, y: {"table.loadTorque": load(t)}, parameters=params)
+        sel = data["time"] >= stop - 2.0 / frequency
+        ptp = float(np.ptp(data["table.angle"][sel])) * ARCSEC
+        elastic = 2.0 * disturbance / stiffness * ARCSEC
+        separated = bool(np.any(data["meshA.contact"][sel] != 1) or np.any(data["meshB.contact"][sel] != -1))
+        rows.append({"preload_N": float(f0), "mesh_preload_N": float(p0),
+                     "separation_load_Nm": float(2 * abs(p0) * model.r2),
+                     "ptp_arcsec": ptp, "elastic_ptp_arcsec": elastic, "lost_motion_arcsec": ptp - elastic,
+                     "mesh_separated": separated})
+        if progress:
+            progress(n + 1, len(preloads))
+    ok = [r["preload_N"] for r in rows if r["lost_motion_arcsec"] < threshold and not r["mesh_separated"]]
+    analytic = analytic_min_preload({"drive.mode": 1, "mesh.backlash": backlash}, abs(steady_load) + disturbance)
+    return {"steady_load_Nm": steady_load, "disturbance_Nm": disturbance, "frequency_Hz": frequency,
+            "backlash_m": backlash, "threshold_arcsec": threshold, "rows": rows,
+            "smallest_sufficient_preload_N": min(ok) if ok else None, **analytic}
+
+
+def analytic_min_preload(params: dict, max_load: float) -> dict:
+    """Smallest assembly force F_0 [N] whose preload holds a table load of ``max_load`` [N.m].
+
+    Symmetric chains with the worm shafts held: each worm is pushed by the
+    spring (F_0 - 2 k_p z) against its axial support k_ax z and its mesh path
+    k_path = 1 / (1/k_w + (r_wh/r1)^2 / k_m) (worm mesh in series with the gear
+    mesh referred to the worm axis).  The path carries force only beyond the
+    gap travel z_gap = r_wh b / r1, so the gear-mesh preload is affine in F_0:
+
+        P0 = gamma (F_0 - F_gap),  F_gap = (k_ax + 2 k_p) z_gap,
+        gamma = (r_wh / r1) k_path / (k_ax + 2 k_p + k_path)
+
+    (thread friction's axial component, tan^2 lambda ~ 0.3 %, neglected).  A
+    table load T splits equally between the chains, so mesh B separates at
+    T_sep = 2 P0 r2, giving F_0,min = F_gap + max_load / (2 gamma r2).
+    """
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fmu_src"))
+    from wormdrive_model import DriveModel
+
+    m = DriveModel(params, assemble=False)
+    k_path = 1.0 / (1.0 / m.k_w + (m.r_wh / m.r1) ** 2 / m.k_m)
+    k_axial = m.k_ax + 2.0 * m.params["preload.stiffness"]
+    gamma = (m.r_wh / m.r1) * k_path / (k_axial + k_path)
+    f_gap = k_axial * m.r_wh * m.params["mesh.backlash"] / m.r1
+    return {"analytic_preload_N": f_gap + max_load / (2.0 * gamma * m.r2), "gap_closing_force_N": f_gap,
+            "mesh_preload_per_assembly_force": gamma}

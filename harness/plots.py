@@ -68,3 +68,26 @@ def time_plot(record: np.ndarray, path: Path, names=("reference", "table.angle")
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def preload_plot(result: dict, path: Path) -> Path:
+    """Lost motion against assembly preload, with the analytic minimum preload marked."""
+    rows = result["rows"]
+    f0 = [r["preload_N"] for r in rows]
+    lm = [r["lost_motion_arcsec"] for r in rows]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(f0, lm, "o-", label="lost motion (peak-to-peak beyond elastic)")
+    for r in rows:
+        if r["mesh_separated"]:
+            ax.plot(r["preload_N"], r["lost_motion_arcsec"], "rx", ms=10)
+    ax.axhline(result["threshold_arcsec"], color="grey", ls=":", label="threshold")
+    ax.axvline(result["analytic_preload_N"], color="k", ls="--", label="analytic minimum preload")
+    ax.set_xlabel("preload assembly force [N]")
+    ax.set_ylabel("lost motion [arcsec]")
+    ax.set_title(f"load {result['steady_load_Nm']:g} +- {result['disturbance_Nm']:g} N.m "
+                 f"(x: a mesh left its flank)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

@@ -69,7 +69,8 @@ def test_cli_iso230_writes_raw_positions_that_recompute_the_metrics(plant_fmu, t
 
 
 @pytest.mark.parametrize("argv", [["lost-motion", "--repeats", "0"], ["iso230", "--runs", "1"],
-                                  ["lost-motion", "--out", "/proc/forbidden"], ["iso230", "--targets", "a,b"]])
+                                  ["lost-motion", "--out", "/proc/forbidden"], ["iso230", "--targets", "a,b"],
+                                  ["preload", "--preloads", "x"], ["preload", "--frequency", "0"]])
 def test_cli_bad_experiment_arguments_exit_2(plant_fmu, argv, capsys):
     code = None
     try:
