@@ -79,19 +79,30 @@ def _cmd_demo(args) -> int:
     return 0
 
 
-def _cmd_lost_motion(args) -> int:
-    from harness.drives import make_config
-    from harness.experiments import lost_motion
-    from harness.master import Master
-    from harness.plots import lost_motion_plot
+def _closed_loop(args, name: str, run):
+    """Shared frame of the closed-loop experiments: output folder, loop configuration, FMU, JSON.
 
-    out = _out_dir(args, "lost-motion")
+    ``run(master, config, progress)`` returns ``(result, record)``; the JSON
+    holds the drive, loop, gains, plant parameters and the result.
+    """
+    from harness.drives import make_config
+    from harness.master import Master
+
+    out = _out_dir(args, name)
     config = make_config(args.drive, args.loop)
     with Master(args.fmu) as master:
-        result, _ = lost_motion(master, config, args.positions, repeats=args.repeats,
-                                progress=Progress(f"lost-motion {args.drive}/{args.loop}"))
-    payload = {"experiment": "lost-motion", "drive": args.drive, "loop": args.loop,
+        result, record = run(master, config, Progress(f"{name} {args.drive}/{args.loop}"))
+    payload = {"experiment": name, "drive": args.drive, "loop": args.loop, "unit": "arcsec",
                "gains": vars(config.gains), "plant": config.plant, **result}
+    return out, payload, result, record
+
+
+def _cmd_lost_motion(args) -> int:
+    from harness.experiments import lost_motion
+    from harness.plots import lost_motion_plot
+
+    out, payload, result, _ = _closed_loop(args, "lost-motion", lambda m, c, p: lost_motion(
+        m, c, args.positions, repeats=args.repeats, progress=p))
     _write_json(out / "lost-motion.json", payload)
     lost_motion_plot(result, out / "lost-motion.png", f"{args.drive}, {args.loop}-closed loop: "
                                                       f"lost motion {result['lost_motion_arcsec']:.3f} arcsec")
@@ -101,20 +112,13 @@ def _cmd_lost_motion(args) -> int:
 
 
 def _cmd_iso230(args) -> int:
-    from harness.drives import make_config
     from harness.experiments import iso230_test
     from harness.iso230 import rotary_targets
-    from harness.master import Master
     from harness.plots import iso230_plot
 
-    out = _out_dir(args, "iso230")
-    config = make_config(args.drive, args.loop)
     targets = args.targets if args.targets else rotary_targets(args.n_targets)
-    with Master(args.fmu) as master:
-        result, _ = iso230_test(master, config, targets, runs=args.runs,
-                                progress=Progress(f"iso230 {args.drive}/{args.loop}"))
-    payload = {"experiment": "iso230", "drive": args.drive, "loop": args.loop, "unit": "arcsec",
-               "gains": vars(config.gains), "plant": config.plant, **result}
+    out, payload, result, _ = _closed_loop(args, "iso230", lambda m, c, p: iso230_test(
+        m, c, targets, runs=args.runs, progress=p))
     _write_json(out / "iso230.json", payload)
     iso230_plot(result, out / "iso230.png", f"ISO 230-2, {args.drive}, {args.loop}-closed loop")
     print(f"{args.drive} {args.loop}-closed ISO 230-2 [arcsec]: A {result['A']:.3f}  E {result['E']:.3f}  "
@@ -123,24 +127,17 @@ def _cmd_iso230(args) -> int:
 
 
 def _cmd_reversal(args) -> int:
-    from harness.drives import make_config
     from harness.experiments import ARCSEC, reversal
-    from harness.master import Master
     from harness.plots import time_plot
 
-    out = _out_dir(args, "reversal")
-    config = make_config(args.drive, args.loop)
-    with Master(args.fmu) as master:
-        result, record = reversal(master, config, args.kind, amplitude=math.radians(args.amplitude),
-                                  cycles=args.cycles, progress=Progress(f"reversal {args.drive}/{args.loop}"))
-    payload = {"experiment": "reversal", "drive": args.drive, "loop": args.loop,
-               "gains": vars(config.gains), "plant": config.plant, **result,
-               "time_s": record["time"].tolist(), "reference_arcsec": (record["reference"] * ARCSEC).tolist(),
-               "table_angle_arcsec": (record["table.angle"] * ARCSEC).tolist()}
+    out, payload, result, record = _closed_loop(args, "reversal", lambda m, c, p: reversal(
+        m, c, args.kind, amplitude=math.radians(args.amplitude), cycles=args.cycles, progress=p))
+    payload.update({"time_s": record["time"].tolist(), "reference_arcsec": (record["reference"] * ARCSEC).tolist(),
+                    "table_angle_arcsec": (record["table.angle"] * ARCSEC).tolist()})
     _write_json(out / "reversal.json", payload)
-    err = np.array(payload["reference_arcsec"]) - np.array(payload["table_angle_arcsec"])
-    rec = np.zeros(len(err), dtype=[("time", float), ("tracking error", float)])
-    rec["time"], rec["tracking error"] = record["time"], err
+    rec = np.zeros(len(record), dtype=[("time", float), ("tracking error", float)])
+    rec["time"] = record["time"]
+    rec["tracking error"] = (record["reference"] - record["table.angle"]) * ARCSEC
     time_plot(rec, out / "reversal.png", names=("tracking error",), ylabel="arcsec",
               title=f"{args.kind} reversal, {args.drive}, {args.loop}-closed loop")
     print(f"{args.drive} {args.loop}-closed {args.kind}: spike {result['spike_max_arcsec']:.3f} arcsec, "
