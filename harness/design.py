@@ -75,12 +75,11 @@ def two_mass_model(params: dict) -> TwoMass:
     theta = np.linalg.solve(kff, load)
     K = 1.0 / theta[free.index(0)]
     N = model.i_w * model.rho
-    J1 = model.n_chains * model.J_m * N ** 2 if not model.rigid else 0.0
-    J2 = model.I_t + model.n_chains * (model.I_p if not model.rigid else model.I_p) * model.rho ** 2
-    if model.rigid:  # the motor inertia is already in I_p: give the motor side its share
-        J1 = model.n_chains * model.J_m * N ** 2
-        J2 = model.I_t + model.n_chains * (model.I_p - model.J_m * model.i_w ** 2) * model.rho ** 2
-    zeta = params.get("mesh.dampingRatio", 0.05)
+    # a rigid worm stage carries the reflected motor inertia in I_p: give it back to the motor side
+    pinion = model.I_p - (model.J_m * model.i_w ** 2 if model.rigid else 0.0)
+    J1 = model.n_chains * model.J_m * N ** 2
+    J2 = model.I_t + model.n_chains * pinion * model.rho ** 2
+    zeta = model.params["mesh.dampingRatio"]
     c = 2 * zeta * math.sqrt(K * J1 * J2 / (J1 + J2))
     return TwoMass(J1, J2, K, c, N)
 

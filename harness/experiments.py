@@ -11,12 +11,17 @@ it; then a hold, at whose end the position is read (mean of the last 20 ms).
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
 from harness.iso230 import evaluate
 from harness.loop import LoopConfig, run_loop, sequence
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fmu_src"))
+from wormdrive_model import DriveModel  # noqa: E402
 
 ARCSEC = 180.0 * 3600.0 / math.pi
 FAST = (3.0, 10.0)      # rad/s, rad/s^2: rapid traverse of a rotary table (29 r/min)
@@ -184,12 +189,6 @@ def preload_sweep(master, preloads, steady_load: float, disturbance: float, freq
 
     The analytic estimate is :func:`analytic_min_preload`.
     """
-    import sys
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fmu_src"))
-    from wormdrive_model import DriveModel
-
     t1 = ramp + 0.05
     stop = round(t1 + cycles / frequency, 9)
     w = 2 * math.pi * frequency
@@ -242,12 +241,6 @@ def analytic_min_preload(params: dict, max_load: float) -> dict:
     table load T splits equally between the chains, so mesh B separates at
     T_sep = 2 P0 r2, giving F_0,min = F_gap + max_load / (2 gamma r2).
     """
-    import sys
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fmu_src"))
-    from wormdrive_model import DriveModel
-
     m = DriveModel(params, assemble=False)
     k_path = 1.0 / (1.0 / m.k_w + (m.r_wh / m.r1) ** 2 / m.k_m)
     k_axial = m.k_ax + 2.0 * m.params["preload.stiffness"]
