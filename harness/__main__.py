@@ -69,13 +69,20 @@ def _write_json(path: Path, payload: dict) -> None:
 
 
 def _cmd_demo(args) -> int:
+    from harness.compare import SHORT, compare, format_matrix
     from harness.demo import format_results, run_demo
 
+    out = _out_dir(args, "demo")
     results = run_demo(args.fmu)
+    print("Table-load reversal, motors unpowered (the self-locking worms hold):")
     print(format_results(results))
-    if args.out:
-        out = _out_dir(args, "demo")
-        _write_json(out / "demo.json", {"cases": results})
+    print("\nShort comparison matrix (closed position loop; arcsec at the table, measured by the table angle;"
+          "\nfull matrix with ISO 230-2: python -m harness compare):")
+    rows = compare(args.fmu, args.drives, args.loops, SHORT, jobs=args.jobs, progress=Progress("demo matrix"))
+    print(format_matrix(rows))
+    _write_json(out / "demo.json", {"experiment": "demo", "unit": "arcsec", "load_reversal": results,
+                                    "matrix": rows})
+    print(f"({out / 'demo.json'})")
     return 0
 
 
@@ -85,15 +92,18 @@ def _closed_loop(args, name: str, run):
     ``run(master, config, progress)`` returns ``(result, record)``; the JSON
     holds the drive, loop, gains, plant parameters and the result.
     """
+    from harness.compare import SERVO
     from harness.drives import make_config
     from harness.master import Master
 
     out = _out_dir(args, name)
-    config = make_config(args.drive, args.loop)
+    controller = args.controller or SERVO[args.loop][0]
+    config = make_config(args.drive, args.loop, step=SERVO[args.loop][1], controller=controller)
     with Master(args.fmu) as master:
         result, record = run(master, config, Progress(f"{name} {args.drive}/{args.loop}"))
-    payload = {"experiment": name, "drive": args.drive, "loop": args.loop, "unit": "arcsec",
-               "gains": vars(config.gains), "plant": config.plant, **result}
+    gains = config.cascade if config.cascade is not None else config.gains
+    payload = {"experiment": name, "drive": args.drive, "loop": args.loop, "controller": controller,
+               "step_s": config.step, "unit": "arcsec", "gains": dict(vars(gains)), "plant": config.plant, **result}
     return out, payload, result, record
 
 
@@ -165,6 +175,30 @@ def _cmd_preload(args) -> int:
     return 0
 
 
+def _cmd_compare(args) -> int:
+    from harness.compare import FULL, SHORT, compare, format_matrix
+
+    out = _out_dir(args, "compare")
+    scope = SHORT if args.short else FULL
+    rows = compare(args.fmu, args.drives, args.loops, scope, jobs=args.jobs, progress=Progress("compare"))
+    _write_json(out / "compare.json", {"experiment": "compare", "unit": "arcsec", "scope": vars(scope),
+                                       "rows": rows})
+    (out / "compare.md").write_text(format_matrix(rows, markdown=True) + "\n")
+    print(format_matrix(rows))
+    print(f"({out / 'compare.json'})")
+    return 0 if all(r["status"] == "ok" for r in rows) else 1
+
+
+def _names(choices):
+    def parse(text: str) -> list[str]:
+        names = [v.strip() for v in text.split(",") if v.strip()]
+        bad = [n for n in names if n not in choices]
+        if bad or not names:
+            raise argparse.ArgumentTypeError(f"expected names from {', '.join(choices)}, got {text!r}")
+        return names
+    return parse
+
+
 def _numbers(text: str) -> list[float]:
     try:
         return [float(v) for v in text.split(",") if v.strip()]
@@ -183,14 +217,25 @@ def main(argv=None) -> int:
         p.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help=f"plant FMU (default {DEFAULT_FMU})")
         p.add_argument("--out", type=Path, default=None, help=f"output folder (default results/{name}/)")
 
-    demo = sub.add_parser("demo", help="table-load reversal: lost motion of the conventional and double drives")
+    from harness.compare import LOOPS, MATRIX_DRIVES
+
+    def matrix_args(p, default_jobs):
+        p.add_argument("--drives", type=_names(list(DRIVES)), default=list(MATRIX_DRIVES),
+                       help=f"comma-separated drives (default {','.join(MATRIX_DRIVES)})")
+        p.add_argument("--loops", type=_names(list(LOOPS)), default=list(LOOPS), help="semi,full")
+        p.add_argument("--jobs", type=int, default=default_jobs, help=f"worker processes (default {default_jobs})")
+
+    demo = sub.add_parser("demo", help="table-load reversal and the short comparison matrix")
     common(demo, "demo")
+    matrix_args(demo, 2)
     demo.set_defaults(func=_cmd_demo)
 
     def drive_args(p):
         p.add_argument("--drive", choices=list(DRIVES), default="double", help="drive configuration")
         p.add_argument("--loop", choices=["semi", "full"], default="semi",
                        help="semi-closed (motor encoder) or fully closed (table encoder)")
+        p.add_argument("--controller", choices=["pid", "cascade"], default=None,
+                       help="position PID or P-PI cascade (default: PID semi-closed, cascade fully closed)")
 
     lm = sub.add_parser("lost-motion", help="approach positions from both sides; lost motion in arcsec")
     common(lm, "lost-motion")
@@ -226,8 +271,16 @@ def main(argv=None) -> int:
     pre.add_argument("--threshold", type=float, default=0.5, help="lost-motion threshold [arcsec]")
     pre.set_defaults(func=_cmd_preload)
 
+    cmp_ = sub.add_parser("compare", help="comparison matrix: drives x loops, lost motion, reversal, ISO 230-2")
+    common(cmp_, "compare")
+    matrix_args(cmp_, 1)
+    cmp_.add_argument("--short", action="store_true", help="short matrix (the demo's): no ISO 230-2")
+    cmp_.set_defaults(func=_cmd_compare)
+
     args = parser.parse_args(argv)
     try:
+        if getattr(args, "jobs", 1) < 1:
+            raise ValueError("--jobs must be >= 1")
         if getattr(args, "repeats", 1) < 1 or getattr(args, "runs", 2) < 2 or getattr(args, "cycles", 1) < 1:
             raise ValueError("--repeats and --cycles must be >= 1 and --runs >= 2")
         if args.command == "preload" and (not args.preloads or min(args.preloads) < 0 or args.frequency <= 0):

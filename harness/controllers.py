@@ -15,6 +15,18 @@ linear), so the integrator state can be managed for anti-windup:
 
 The output is clipped to ``+-u_max`` (the motor torque limit).  A velocity
 feed-forward ``k_ff * v_ref`` can be added before saturation.
+
+:class:`CascadeController` is the structure of industrial servo axes: a
+proportional position loop whose output, plus the reference velocity, is the
+set point of a PI velocity loop closed on the motor encoder (collocated with
+the motor torque):
+
+    v_cmd = Kv (theta_ref - theta_meas) + v_ref          [rad/s at the table]
+    u     = Kp_v (v_cmd - v_meas) + Ki_v int(v_cmd - v_meas) dt   [N.m]
+
+The velocity PI is a :class:`DiscretePID` (Tustin, same saturation and
+anti-windup); v_meas is the backward difference of the quantised motor angle
+divided by the total ratio.
 """
 from __future__ import annotations
 
@@ -102,3 +114,42 @@ class DiscretePID:
                 e_i = e + (u_sat - u) / (self.gains.ki * self.tracking_time)
                 self.x_i = self.integrator.dynamics(0.0, self.x_i, e_i)
         return u_sat
+
+
+@dataclass(frozen=True)
+class CascadeGains:
+    """Position gain kv [1/s]; velocity PI kp_v [N.m.s/rad], ki_v [N.m/rad] (table-referred speed)."""
+
+    kv: float
+    kp_v: float
+    ki_v: float = 0.0
+
+    @property
+    def velocity_pi(self) -> PIDGains:
+        return PIDGains(kp=self.kp_v, ki=self.ki_v)
+
+
+class CascadeController:
+    """P position loop around a PI velocity loop, stepped once per sample.
+
+    ``step(error, v_ref, velocity)``: position error [rad], reference velocity
+    [rad/s] and measured velocity [rad/s], all at the table; returns the
+    saturated torque demand [N.m].
+    """
+
+    def __init__(self, gains: CascadeGains, dt: float, u_max: float = np.inf, antiwindup: str = "clamping"):
+        if gains.kv < 0 or gains.kp_v <= 0 or gains.ki_v < 0:
+            raise ValueError(f"cascade gains must be kv >= 0, kp_v > 0, ki_v >= 0, not {gains}")
+        self.gains = gains
+        self.velocity_loop = DiscretePID(gains.velocity_pi, dt, u_max=u_max, antiwindup=antiwindup)
+
+    def reset(self) -> None:
+        self.velocity_loop.reset()
+
+    @property
+    def saturated(self) -> bool:
+        return self.velocity_loop.saturated
+
+    def step(self, error: float, v_ref: float = 0.0, velocity: float = 0.0) -> float:
+        v_cmd = self.gains.kv * error + v_ref
+        return self.velocity_loop.step(v_cmd - velocity)

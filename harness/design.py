@@ -31,7 +31,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fmu_src"))
 
-from harness.controllers import PIDGains  # noqa: E402
+from harness.controllers import CascadeGains, PIDGains  # noqa: E402
 from wormdrive_model import DriveModel  # noqa: E402
 
 
@@ -49,6 +49,21 @@ class TwoMass:
     def resonance(self) -> float:
         """Anti-resonance-free natural frequency sqrt(K (J1 + J2) / (J1 J2)) [rad/s]."""
         return math.sqrt(self.K * (self.J1 + self.J2) / (self.J1 * self.J2))
+
+    def state_space(self, loop: str) -> ct.StateSpace:
+        """The plant in state space, x = [theta1, theta2, omega1, omega2]; output as :meth:`plant`.
+
+        ``loop="both"`` gives the two outputs [motor angle / N, table angle].
+        """
+        J1, J2, K, c, N = self.J1, self.J2, self.K, self.c, self.N
+        a = np.array([[0, 0, 1, 0], [0, 0, 0, 1],
+                      [-K / J1, K / J1, -c / J1, c / J1], [K / J2, -K / J2, c / J2, -c / J2]])
+        b = np.array([[0.0], [0.0], [N / J1], [0.0]])
+        rows = {"semi": [[1.0, 0, 0, 0]], "full": [[0, 1.0, 0, 0]], "both": [[1.0, 0, 0, 0], [0, 1.0, 0, 0]]}
+        if loop not in rows:
+            raise ValueError(f"loop must be 'semi' or 'full', not {loop!r}")
+        cmat = np.array(rows[loop])
+        return ct.ss(a, b, cmat, np.zeros((len(cmat), 1)))
 
     def plant(self, loop: str) -> ct.TransferFunction:
         """Table angle [rad] (``"full"``) or motor angle / N (``"semi"``) per motor torque u [N.m]."""
@@ -99,25 +114,40 @@ def pid_for_bandwidth(model: TwoMass, omega_c: float, tf_ratio: float = 10.0) ->
     return PIDGains(kp=kp, ki=ki, kd=kd, tf=1.0 / (tf_ratio * omega_c))
 
 
-def margins(model: TwoMass, gains: PIDGains, dt: float, loop: str) -> dict:
-    """Gain margin [dB], phase margin [deg], crossover [rad/s] and closed-loop bandwidth [rad/s].
+def _response(sys: ct.LTI, w: np.ndarray, dt: float) -> np.ndarray:
+    """Frequency response of a discrete SISO system at z = exp(j w dt), evaluated in state space.
 
-    The loop is discrete: c2d(C, tustin) times c2d(P, zoh) at the sample time
-    ``dt``.  A PID around a double integrator is conditionally stable (the
-    phase is below -180 deg at low frequency), so the gain margin reported is
-    the *upper* one: at the first -180 deg phase crossing above the gain
-    crossover.  The frequency response is evaluated on a dense grid up to
-    Nyquist and stability is checked from the closed-loop poles.
+    C (zI - A)^-1 B + D, solved for all frequencies at once (a batched solve;
+    transfer-function polynomials lose their accuracy near z = 1 at small dt).
     """
-    c_d = ct.c2d(gains.transfer_function(), dt, "tustin")
-    p_d = ct.c2d(model.plant(loop), dt, "zoh")
-    loop_tf = c_d * p_d
-    w = np.logspace(-1, math.log10(math.pi / dt) - 1e-4, 20000)
-    resp = loop_tf(np.exp(1j * w * dt))
+    ss = ct.ss(sys)
+    z = np.exp(1j * w * dt)
+    d = complex(np.asarray(ss.D).reshape(-1)[0])
+    if ss.nstates == 0:
+        return np.full(len(w), d)
+    a, b, c = np.asarray(ss.A), np.asarray(ss.B), np.asarray(ss.C)
+    m = z[:, None, None] * np.eye(len(a)) - a
+    x = np.linalg.solve(m, np.broadcast_to(b, (len(w),) + b.shape))
+    return (c @ x)[:, 0, 0] + d
+
+
+def _frequency_grid(dt: float, points: int = 20000) -> np.ndarray:
+    return np.logspace(-1, math.log10(math.pi / dt) - 1e-4, points)
+
+
+def response_margins(w: np.ndarray, resp: np.ndarray) -> dict:
+    """Gain margin [dB], phase margin [deg] and crossover [rad/s] from a loop frequency response.
+
+    The phase is referred so that its low-frequency end sits at -90 deg per
+    integrator (the loop type, read from the low-frequency slope of |L|).  A
+    loop of type 2 or more with lead is conditionally stable, so the gain
+    margin reported is the *upper* one: at the first -180 deg phase crossing
+    above the gain crossover.
+    """
     mag = np.abs(resp)
     phase = np.degrees(np.unwrap(np.angle(resp)))
-    # phase referred so that the low-frequency end of a type-3 loop sits near -270 deg
-    phase -= 360.0 * np.round((phase[0] + 270.0) / 360.0)
+    loop_type = int(round(-math.log10(mag[1] / mag[0]) / math.log10(w[1] / w[0])))
+    phase -= 360.0 * np.round((phase[0] + 90.0 * loop_type) / 360.0)
     cross = np.nonzero((mag[:-1] >= 1.0) & (mag[1:] < 1.0))[0]
     k = cross[-1] if len(cross) else None
     wc = float(w[k]) if k is not None else float("nan")
@@ -125,13 +155,102 @@ def margins(model: TwoMass, gains: PIDGains, dt: float, loop: str) -> dict:
     above = np.nonzero((np.arange(len(w) - 1) > (k if k is not None else -1))
                        & ((phase[:-1] + 180.0) * (phase[1:] + 180.0) <= 0))[0]
     gm = float(-20 * np.log10(mag[above[0]])) if len(above) else float("inf")
-    closed = ct.feedback(loop_tf, 1)
-    cl = np.abs(closed(np.exp(1j * w * dt)))
-    below = np.nonzero(cl < 1.0 / math.sqrt(2))[0]
-    bandwidth = float(w[below[0]]) if len(below) else float("nan")
-    stable = bool(np.all(np.abs(ct.poles(closed)) < 1.0))
-    return {"gain_margin_dB": gm, "phase_margin_deg": pm, "crossover_rad_s": wc,
-            "bandwidth_rad_s": bandwidth, "stable": stable}
+    return {"gain_margin_dB": gm, "phase_margin_deg": pm, "crossover_rad_s": wc}
+
+
+def _bandwidth(w: np.ndarray, closed: np.ndarray) -> float:
+    below = np.nonzero(np.abs(closed) < 1.0 / math.sqrt(2))[0]
+    return float(w[below[0]]) if len(below) else float("nan")
+
+
+def _stable(closed: ct.StateSpace, ignore_integrators: int = 0) -> bool:
+    """All closed-loop poles inside the unit circle, except ``ignore_integrators`` poles at z = 1."""
+    poles = np.linalg.eigvals(closed.A) if closed.nstates else np.array([])
+    at_one = np.abs(poles - 1.0) < 1e-6
+    if np.sum(at_one) > ignore_integrators:
+        return False
+    return bool(np.all(np.abs(poles[~at_one]) < 1.0))
+
+
+def loop_margins(loop: ct.LTI, dt: float) -> dict:
+    """Margins, bandwidth [rad/s] and stability of a discrete unity-feedback loop L (state space)."""
+    w = _frequency_grid(dt)
+    resp = _response(loop, w, dt)
+    out = response_margins(w, resp)
+    out["bandwidth_rad_s"] = _bandwidth(w, resp / (1 + resp))
+    out["stable"] = _stable(ct.feedback(ct.ss(loop), 1))
+    return out
+
+
+def margins(model: TwoMass, gains: PIDGains, dt: float, loop: str) -> dict:
+    """Gain margin [dB], phase margin [deg], crossover [rad/s] and closed-loop bandwidth [rad/s].
+
+    The loop is discrete: c2d(C, tustin) times c2d(P, zoh) at the sample time
+    ``dt``, assembled and evaluated in state space (transfer-function
+    polynomials lose their accuracy near z = 1 at small ``dt``).  A PID around
+    a double integrator is conditionally stable (the phase is below -180 deg
+    at low frequency), so the gain margin reported is the *upper* one: at the
+    first -180 deg phase crossing above the gain crossover.  Stability is
+    checked from the closed-loop poles.
+    """
+    c_d = ct.ss(ct.c2d(gains.transfer_function(), dt, "tustin"))
+    p_d = ct.c2d(model.state_space(loop), dt, "zoh")
+    return loop_margins(ct.series(c_d, p_d), dt)
+
+
+def _differentiator(dt: float) -> ct.StateSpace:
+    """Backward difference (u_k - u_{k-1}) / dt as a discrete state-space system."""
+    return ct.ss([[0.0]], [[1.0]], [[-1.0 / dt]], [[1.0 / dt]], dt)
+
+
+def _gain(matrix, dt: float) -> ct.StateSpace:
+    m = np.atleast_2d(np.asarray(matrix, dtype=float))
+    return ct.ss(np.zeros((0, 0)), np.zeros((0, m.shape[1])), np.zeros((m.shape[0], 0)), m, dt)
+
+
+def cascade_margins(model: TwoMass, gains: CascadeGains, dt: float, loop: str,
+                    check_stability: bool = True) -> tuple[dict, dict]:
+    """Margins of the velocity loop and of the position loop of the P-PI cascade.
+
+    Velocity loop (broken at the torque): L_v = C_v(z) D(z) P_semi(z), with
+    D the backward difference of the sampled motor angle / N that the harness
+    uses as speed.  Position loop (broken at the position measurement of
+    ``loop``): L_p = Kv P_loop(z) C_v / (1 + L_v).  Both are evaluated point
+    by point in frequency from state-space pieces; stability comes from the
+    poles of the assembled closed loops (the velocity loop alone leaves the
+    position integrator at z = 1).
+    """
+    w = _frequency_grid(dt, 4000)
+    c_v = ct.ss(ct.c2d(gains.velocity_pi.transfer_function(), dt, "tustin"))
+    p_semi = ct.c2d(model.state_space("semi"), dt, "zoh")
+    p_loop = p_semi if loop == "semi" else ct.c2d(model.state_space(loop), dt, "zoh")
+    g_v = ct.series(p_semi, _differentiator(dt))
+    r_c = _response(c_v, w, dt)
+    l_v = r_c * _response(g_v, w, dt)
+    inner = response_margins(w, l_v)
+    inner["bandwidth_rad_s"] = _bandwidth(w, l_v / (1 + l_v))
+    inner["stable"] = _stable(ct.feedback(ct.series(c_v, g_v), 1), ignore_integrators=1) if check_stability else None
+    l_p = gains.kv * _response(p_loop, w, dt) * r_c / (1 + l_v)
+    outer = response_margins(w, l_p)
+    outer["bandwidth_rad_s"] = _bandwidth(w, l_p / (1 + l_p))
+    if check_stability:
+        outer["stable"] = _stable(cascade_closed_loop(model, gains, dt, loop))
+    return inner, outer
+
+
+def cascade_closed_loop(model: TwoMass, gains: CascadeGains, dt: float, loop: str) -> ct.StateSpace:
+    """Discrete closed loop of the cascade from the position reference [rad] to [motor angle / N, table angle].
+
+    u = C_v(z) (Kv (r - y_loop) - D(z) y_semi), the reference velocity
+    feed-forward left out (a step reference has none after its first sample).
+    """
+    c_v = ct.ss(ct.c2d(gains.velocity_pi.transfer_function(), dt, "tustin"))
+    plant2 = ct.c2d(model.state_space("both"), dt, "zoh")
+    select = np.array([[1.0, 0.0], [0.0, 0.0]])
+    select[1, 0 if loop == "semi" else 1] = 1.0
+    sensors = ct.series(_gain(select, dt), ct.append(_differentiator(dt), _gain([[gains.kv]], dt)),
+                        _gain([[1.0, 1.0]], dt))
+    return ct.series(_gain([[gains.kv]], dt), ct.feedback(ct.series(c_v, plant2), sensors))
 
 
 def design(params: dict, loop: str, dt: float = 1e-3, pm_min: float = 45.0, gm_min: float = 6.0) -> dict:
@@ -156,3 +275,42 @@ def design(params: dict, loop: str, dt: float = 1e-3, pm_min: float = 45.0, gm_m
     gains, m, omega_c = best
     return {"gains": gains, "margins": m, "target_crossover_rad_s": omega_c, "model": model,
             "designs_evaluated": len(grid)}
+
+
+def design_cascade(params: dict, loop: str, dt: float = 1e-3, pm_min: float = 45.0, gm_min: float = 6.0) -> dict:
+    """Largest-bandwidth P-PI cascade meeting the margins in both loops (:func:`cascade_margins`).
+
+    Velocity loop: Kp_v = omega_v (J1 + J2) / N (crossover omega_v on the
+    rigid inertia), PI zero at omega_v / 4; omega_v scanned up to a tenth of
+    the Nyquist frequency, pi / (10 dt), as in :func:`design` (the two-mass
+    model leaves out the pinion and worm modes at 7000-19000 rad/s).
+    Position loop: Kv scanned up to omega_v / 2.  Both loops must be stable
+    with PM >= ``pm_min`` and GM >= ``gm_min``; among those the design with the
+    largest position-loop bandwidth is returned, with both loops' margins.
+    """
+    model = two_mass_model(params)
+    best, evaluated = None, 0
+
+    def meets(m):
+        return m["phase_margin_deg"] >= pm_min and m["gain_margin_dB"] >= gm_min
+
+    for omega_v in np.logspace(1, math.log10(0.1 * math.pi / dt), 12):
+        kp_v = omega_v * (model.J1 + model.J2) / model.N
+        trial = CascadeGains(kv=1.0, kp_v=float(kp_v), ki_v=float(kp_v * omega_v / 4))
+        m_in, _ = cascade_margins(model, trial, dt, loop, check_stability=False)
+        evaluated += 1
+        if not meets(m_in):
+            continue
+        for kv in np.logspace(0, math.log10(omega_v / 2), 12):
+            gains = CascadeGains(kv=float(kv), kp_v=trial.kp_v, ki_v=trial.ki_v)
+            _, m_out = cascade_margins(model, gains, dt, loop, check_stability=False)
+            evaluated += 1
+            if meets(m_out) and (best is None or m_out["bandwidth_rad_s"] > best[2]["bandwidth_rad_s"]):
+                m_in_s, m_out_s = cascade_margins(model, gains, dt, loop)
+                if m_in_s["stable"] and m_out_s["stable"]:
+                    best = (gains, m_in_s, m_out_s)
+    if best is None:
+        raise ValueError("no cascade of the family meets the margins")
+    gains, m_in, m_out = best
+    return {"gains": gains, "velocity_margins": m_in, "margins": m_out, "model": model,
+            "designs_evaluated": evaluated}

@@ -14,10 +14,11 @@ check that this does not change the measured figures).
 """
 from __future__ import annotations
 
+import functools
 import sys
 from pathlib import Path
 
-from harness.design import design
+from harness.design import design, design_cascade
 from harness.distribution import DirectionSplit, ElectricalBias, SingleMotor, SynchronizedPair
 from harness.loop import LoopConfig
 
@@ -36,19 +37,28 @@ DRIVES = {
     "single-b5": ({"drive.mode": 0, "mesh.backlash": 5e-6}, "single"),
     "single-b20": ({"drive.mode": 0, "mesh.backlash": 20e-6}, "single"),
 }
+CONTROLLERS = ("pid", "cascade")
 BIAS_TORQUE = 3.0  # N.m, electrical bias of the 'ebias' drive
 
 
 def make_config(drive: str, loop: str, overrides: dict | None = None, step: float = 1e-3,
-                internal_step: float = EXPERIMENT_STEP, torque_limit: float = 20.0) -> LoopConfig:
-    """A :class:`LoopConfig` for a named drive and loop (``"semi"`` or ``"full"``)."""
+                internal_step: float = EXPERIMENT_STEP, torque_limit: float = 20.0,
+                controller: str = "pid") -> LoopConfig:
+    """A :class:`LoopConfig` for a named drive, loop (``"semi"`` or ``"full"``) and controller.
+
+    ``controller``: ``"pid"`` (one position PID) or ``"cascade"`` (P position
+    loop around a PI velocity loop on the motor encoder).
+    """
     if drive not in DRIVES:
         raise ValueError(f"unknown drive {drive!r}; choose from {', '.join(DRIVES)}")
+    if controller not in CONTROLLERS:
+        raise ValueError(f"unknown controller {controller!r}; choose from {', '.join(CONTROLLERS)}")
     base, law_name = DRIVES[drive]
     plant = {**base, **(overrides or {}), "solver.internalStep": internal_step}
     model = DriveModel(plant, assemble=False)
     n = model.i_w * model.rho
-    gains = design(plant, loop, dt=step)["gains"]
+    gains = _designed(tuple(sorted(plant.items())), loop, step, "pid")
+    cascade = _designed(tuple(sorted(plant.items())), loop, step, "cascade") if controller == "cascade" else None
     if law_name in ("sync", "sync-ff"):
         ff = None
         if law_name == "sync-ff":
@@ -60,4 +70,11 @@ def make_config(drive: str, loop: str, overrides: dict | None = None, step: floa
     else:
         law = SingleMotor()
     return LoopConfig(gains=gains, law=law, loop=loop, total_ratio=n, torque_limit=torque_limit,
-                      step=step, plant=plant)
+                      step=step, plant=plant, cascade=cascade, motors=1 if law_name == "single" else 2)
+
+
+@functools.lru_cache(maxsize=64)
+def _designed(plant_items: tuple, loop: str, step: float, controller: str):
+    """Designed gains, cached per (plant, loop, step, controller): the cascade scan takes seconds."""
+    plant = dict(plant_items)
+    return (design_cascade if controller == "cascade" else design)(plant, loop, dt=step)["gains"]

@@ -21,15 +21,29 @@ def quantize(angle: float, counts_per_rev: int) -> float:
     return inc * math.floor(angle / inc + 0.5)
 
 
+def motor_angle(outputs, total_ratio: float, motor_counts: int = MOTOR_COUNTS, motors: int = 1) -> float:
+    """Motor encoder reading referred to the table [rad]: motor A, or the mean of A and B (``motors=2``).
+
+    A two-motor drive is measured by the mean of its two motor encoders: each
+    chain's wind-up under a bias or preload is equal and opposite, so the mean
+    follows the table while either motor alone is offset by its chain's wind-up.
+    """
+    a = quantize(outputs["motorA.angle"], motor_counts)
+    if motors == 2:
+        a = 0.5 * (a + quantize(outputs["motorB.angle"], motor_counts))
+    return a / total_ratio
+
+
 def feedback_angle(outputs, loop: str, total_ratio: float, motor_counts: int = MOTOR_COUNTS,
-                   table_counts: int = TABLE_COUNTS) -> float:
+                   table_counts: int = TABLE_COUNTS, motors: int = 1) -> float:
     """Measured table angle [rad] for a ``"semi"``- or ``"full"``-closed loop.
 
-    Semi-closed: motor A's encoder divided by the total ratio (motor angle per
-    table angle).  Fully closed: the table's own angle encoder.
+    Semi-closed: the motor encoder(s) divided by the total ratio (motor angle
+    per table angle), see :func:`motor_angle`.  Fully closed: the table's own
+    angle encoder.
     """
     if loop == "semi":
-        return quantize(outputs["motorA.angle"], motor_counts) / total_ratio
+        return motor_angle(outputs, total_ratio, motor_counts, motors)
     if loop == "full":
         return quantize(outputs["table.angle"], table_counts)
     raise ValueError(f"loop must be 'semi' or 'full', not {loop!r}")

@@ -86,8 +86,8 @@ def iso230_test(master, config: LoopConfig, targets, runs: int = 5, overrun: flo
     co-simulation record.
     """
     targets = np.sort(np.asarray(targets, dtype=float))
-    moves, index = [], []
     start = targets[0] - overrun
+    moves, index = [(start, 0.0, *FAST)], []  # from the table's rest at 0 to the start of the cycle
     for j in range(runs):
         for i, p in enumerate(targets):
             moves += _positioning(p, -1, approach, hold)
@@ -97,7 +97,7 @@ def iso230_test(master, config: LoopConfig, targets, runs: int = 5, overrun: flo
             moves += _positioning(targets[i], 1, approach, hold)
             index.append(("down", i, j))
         moves.append((start, 0.0, *FAST))
-    ref, reads = sequence(moves, start, *FAST)
+    ref, reads = sequence(moves, 0.0, *FAST)
     read_times = [reads[k] for k, mv in enumerate(moves) if mv[1] > 0]
     stop = math.ceil(reads[-1] / config.step) * config.step
     record = run_loop(master, config, ref, round(stop, 9), progress=progress)

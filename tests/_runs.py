@@ -40,3 +40,16 @@ def run(model: DriveModel, t_end: float, step: float, inputs, names):
         for name in names:
             rec[name][k + 1] = out[name]
     return t, rec
+
+
+def chain_compliance(params) -> float:
+    """Table-side compliance [rad/(N.m)] of one chain with its motor held and its worm sliding.
+
+    Three springs in series: the gear mesh k_m r_b2^2, the worm mesh and the
+    worm's axial support, each referred to the table by (r_wh r_b2 / r_b1)^2.
+    """
+    model = DriveModel(params, assemble=False)
+    p = model.params
+    r1, r2, rwh = model.r1, model.r2, p["worm.wheelRadius"]
+    return (1 / (model.k_m * r2 ** 2)
+            + (r1 / (r2 * rwh)) ** 2 * (1 / p["worm.meshStiffness"] + 1 / p["worm.axialStiffness"]))

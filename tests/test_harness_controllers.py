@@ -43,3 +43,22 @@ def test_bad_arguments():
         DiscretePID(PIDGains(1.0), 0.0)
     with pytest.raises(ValueError):
         DiscretePID(PIDGains(1.0), 1e-3, antiwindup="magic")
+
+
+def test_cascade_equals_forced_response_of_its_velocity_pi_on_the_velocity_error():
+    """u = C_v(z) [Kv e + v_ref - v]: python-control simulates the same discrete PI on recorded signals."""
+    from harness.controllers import CascadeController, CascadeGains
+
+    gains = CascadeGains(kv=60.0, kp_v=150.0, ki_v=5000.0)
+    dt = 1e-3
+    rng = np.random.default_rng(7)
+    e = np.cumsum(rng.standard_normal(300)) * 1e-5
+    v_ref = np.sin(np.arange(300) * 0.05) * 1e-2
+    v = np.cumsum(rng.standard_normal(300)) * 1e-4
+    cascade = CascadeController(gains, dt)
+    stepped = np.array([cascade.step(a, b, c) for a, b, c in zip(e, v_ref, v)])
+    c_v = ct.c2d(gains.velocity_pi.transfer_function(), dt, "tustin")
+    ref = ct.forced_response(c_v, T=np.arange(300) * dt, U=gains.kv * e + v_ref - v)
+    np.testing.assert_allclose(stepped, ref.outputs, rtol=1e-12, atol=1e-12 * np.max(np.abs(ref.outputs)))
+    with pytest.raises(ValueError):
+        CascadeController(CascadeGains(kv=1.0, kp_v=0.0), dt)

@@ -32,12 +32,24 @@ def test_preloaded_double_drive_has_no_gap_in_its_lost_motion(demo_results):
     assert "lost motion" in format_results(demo_results)
 
 
-def test_cli_demo_prints_the_table(plant_fmu, capsys):
-    assert main(["demo", "--fmu", str(plant_fmu)]) == 0
-    assert "double worm" in capsys.readouterr().out
+def test_cli_demo_prints_the_load_table_and_the_short_matrix(plant_fmu, capsys, tmp_path):
+    import json
+    out = tmp_path / "demo"
+    assert main(["demo", "--fmu", str(plant_fmu), "--drives", "single-b5", "--loops", "semi", "--jobs", "1",
+                 "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "double worm" in text and "single-b5" in text and "lost motion" in text
+    payload = json.loads((out / "demo.json").read_text())
+    row = payload["matrix"][0]
+    assert row["status"] == "ok" and len(payload["load_reversal"]) == 3
+    # the matrix row's own raw data recompute its figure
+    raw = row["raw"]["lost_motion"]
+    assert row["lost_motion_arcsec"] == pytest.approx(raw["lost_motion_arcsec"])
 
 
-@pytest.mark.parametrize("argv", [["demo", "--fmu", "/nonexistent/x.fmu"], ["nonsense"], ["demo", "--bogus"]])
+@pytest.mark.parametrize("argv", [["demo", "--fmu", "/nonexistent/x.fmu"], ["nonsense"], ["demo", "--bogus"],
+                                  ["compare", "--drives", "double,warp-drive"], ["compare", "--jobs", "0"],
+                                  ["demo", "--loops", "open"]])
 def test_cli_bad_input_is_one_line_and_exit_code_2(argv):
     proc = subprocess.run([sys.executable, "-m", "harness", *argv], capture_output=True, text=True)
     assert proc.returncode == 2

@@ -6,9 +6,10 @@ import pytest
 
 from harness.distribution import DirectionSplit
 from harness.drives import make_config
-from harness.experiments import ARCSEC, reversal
+from harness.experiments import ARCSEC, iso230_test, reversal
 from harness.loop import run_loop, sequence
 from harness.master import Master
+from _runs import chain_compliance
 from wormdrive_model import DriveModel
 
 
@@ -47,3 +48,37 @@ def test_friction_feed_forward_reduces_the_reversal_spike(master):
     ff = reversal(master, make_config("double-ff", "semi"), "sine", cycles=1)[0]
     assert ff["spike_max_arcsec"] < 0.5 * plain["spike_max_arcsec"]
     assert ff["rms_error_arcsec"] < 0.5 * plain["rms_error_arcsec"]
+
+
+# --- reversal value of the preloaded drive, semi-closed loop (docs/results.md) -------------------
+# Two preloaded chains hold the table in parallel, so with both motors held at the target the
+# table rests T_s c / 2 behind it on each side (c: one chain's compliance, as for the
+# conventional drive) and B = 2 T_s c / 2 = T_s c, with no backlash term.  The worms' static
+# friction is set equal to their sliding friction here: with the default mu_s > mu the motors
+# stick-slip around the stop under a 1 kHz servo, which is a control effect reported in
+# docs/results.md, not the mechanism's reversal value.
+NO_STRIBECK = {"worm.staticFrictionCoefficient": 0.06}
+ISO_TARGETS = np.radians([0.0, 1.3, 2.9])
+
+
+def test_double_drive_semi_closed_iso_reversal_is_the_windup_alone(master):
+    config = make_config("double", "semi", NO_STRIBECK)
+    result, rec = iso230_test(master, config, ISO_TARGETS, runs=2, overrun=math.radians(0.5))
+    t_s = DriveModel(config.plant, assemble=False).params["table.staticTorque"]
+    windup = t_s * chain_compliance(config.plant) * ARCSEC
+    assert abs(result["B"]) == pytest.approx(windup, rel=0.05)
+    # no gap is open while the positions are held (the rapid traverses at the torque limit,
+    # 2 x 10 N.m through 240:1, do exceed the 1185 N.m the preload holds, and the chains then
+    # bear on one flank until the move ends: docs/results.md)
+    t = rec["time"]
+    moving = np.abs(np.gradient(rec["reference"], t)) > 0
+    last_move = np.maximum.accumulate(np.where(moving, t, -np.inf))
+    held = t - last_move > 0.05
+    assert held.sum() > 1000  # over a second of holds checked
+    assert np.all(rec["meshA.contact"][held] == 1) and np.all(rec["meshB.contact"][held] == -1)
+
+
+def test_double_drive_semi_closed_reversal_vanishes_without_table_friction(master):
+    config = make_config("double", "semi", {**NO_STRIBECK, "table.coulombTorque": 0.0, "table.staticTorque": 0.0})
+    result, _ = iso230_test(master, config, ISO_TARGETS, runs=2, overrun=math.radians(0.5))
+    assert abs(result["B"]) < 0.05

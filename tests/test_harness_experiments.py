@@ -18,6 +18,7 @@ import pytest
 from harness.drives import make_config
 from harness.experiments import ARCSEC, iso230_test, lost_motion
 from harness.master import Master
+from _runs import chain_compliance
 from wormdrive_model import DriveModel
 
 
@@ -25,10 +26,7 @@ def analytic_lost_motion(params):
     """2 b / r_b2 + 2 T_s / K [arcsec] from the plant parameters (series springs, iso6336 preset)."""
     model = DriveModel(params, assemble=False)
     p = model.params
-    r1, r2, rwh = model.r1, model.r2, p["worm.wheelRadius"]
-    compliance = (1 / (model.k_m * r2 ** 2)
-                  + (r1 / (r2 * rwh)) ** 2 * (1 / p["worm.meshStiffness"] + 1 / p["worm.axialStiffness"]))
-    return (2 * p["mesh.backlash"] / r2 + 2 * p["table.staticTorque"] * compliance) * ARCSEC
+    return (2 * p["mesh.backlash"] / model.r2 + 2 * p["table.staticTorque"] * chain_compliance(params)) * ARCSEC
 
 
 @pytest.fixture(scope="module")

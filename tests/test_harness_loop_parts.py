@@ -96,6 +96,34 @@ def test_margins_agree_with_python_control_on_a_simple_loop():
     assert ours["stable"]
 
 
+def test_cascade_margins_agree_with_python_control_transfer_functions():
+    """At 1 ms the z-polynomials are still accurate: python-control's margin() on the same loops."""
+    from harness.controllers import CascadeGains
+    from harness.design import cascade_margins
+
+    m = two_mass_model({"drive.mode": 0})
+    gains = CascadeGains(kv=50.0, kp_v=100.0, ki_v=2500.0)
+    dt = 1e-3
+    z = ct.tf([1, 0], [1], dt)
+    c_v = ct.c2d(gains.velocity_pi.transfer_function(), dt, "tustin")
+    p_semi = ct.c2d(m.plant("semi"), dt, "zoh")
+    g_v = ct.minreal((z - 1) / (dt * z) * p_semi, verbose=False)
+    inner_tf = c_v * g_v
+    outer_tf = gains.kv * ct.c2d(m.plant("full"), dt, "zoh") * ct.feedback(c_v, g_v)
+    inner, outer = cascade_margins(m, gains, dt, "full")
+    for ours, tf in ((inner, inner_tf), (outer, outer_tf)):
+        _, pm, _, wcp = ct.margin(tf)
+        assert ours["phase_margin_deg"] == pytest.approx(pm, abs=0.5)
+        assert ours["crossover_rad_s"] == pytest.approx(wcp, rel=5e-3)
+    assert outer["stable"] and inner["stable"]
+    # the closed loop the stability check uses is the python-control feedback of the same loop
+    t = np.arange(0, 0.2, dt)
+    from harness.design import cascade_closed_loop
+    ours_step = ct.step_response(cascade_closed_loop(m, gains, dt, "full"), T=t).outputs[1, 0]
+    ref_step = ct.step_response(ct.feedback(outer_tf, 1), T=t).outputs
+    np.testing.assert_allclose(ours_step, ref_step, atol=1e-5)  # the z-polynomials lose ~1e-6 here
+
+
 def test_design_meets_the_margins_it_promises():
     d = design({"drive.mode": 1}, "full")
     assert d["margins"]["phase_margin_deg"] >= 45 and d["margins"]["gain_margin_dB"] >= 6
