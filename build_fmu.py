@@ -1,11 +1,18 @@
-"""Build ``dist/DoubleWormDrive.fmu`` with pythonfmu and complete its modelDescription.
+"""Build ``dist/DoubleWormDrive.fmu``, ``dist/PositionController.fmu`` and ``dist/RotaryTableLoop.ssp``.
 
 pythonfmu 0.7 writes no units, no min/max and no ``<InitialUnknowns>``; this
 script patches the modelDescription inside the archive so that every Real
 has a unit (with ``<UnitDefinitions>``), parameters carry their valid range,
 ``<ModelStructure>`` lists the initial unknowns, and a ``documentation/``
 folder is inside the FMU.  ``fmpy.validation.validate_fmu`` must then report
-no problems (tests/test_fmu_build.py checks it).
+no problems (tests/test_fmu_plant.py, tests/test_fmu_controller.py check it).
+
+``PositionController.fmu`` is the harness's discrete controller and torque
+law in standard-library Python (``fmu_src/posctrl_core.py``).
+``RotaryTableLoop.ssp`` wires it to the plant (SSP 1.0: an SSD plus both FMUs
+in ``resources/``), with the gains of the python-control design for the
+double drive in the semi-closed loop and a built-in sine reference
+(:data:`LOOP_DRIVE`, :data:`LOOP_REFERENCE`).
 
 Usage: ``python build_fmu.py [--out DIR]``
 """
@@ -45,7 +52,15 @@ UNITS = {
     "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
     "kg.m2": {"kg": 1, "m": 2},
     "J": {"kg": 1, "m": 2, "s": -2},
+    "1/s": {"s": -1},
+    "Hz": {"s": -1},
+    "N.m/(rad.s)": {"kg": 1, "m": 2, "s": -3, "rad": -1},
 }
+
+#: The SSP's closed loop: drive and loop of harness.drives, built-in reference, stop time [s].
+LOOP_DRIVE = ("double", "semi")
+LOOP_REFERENCE = {"source": 1, "amplitude": 0.00872664625997165, "frequency": 0.5, "startTime": 0.0}  # 0.5 deg
+LOOP_STOP = 1.0
 
 
 def _variable_meta() -> dict[str, dict]:
@@ -69,8 +84,13 @@ def _variable_meta() -> dict[str, dict]:
     return meta
 
 
-def patch_model_description(xml_bytes: bytes, meta: dict[str, dict]) -> bytes:
-    """Add units, ranges and InitialUnknowns to a pythonfmu modelDescription."""
+def patch_model_description(xml_bytes: bytes, meta: dict[str, dict], feedthrough: bool = True) -> bytes:
+    """Add units, ranges and InitialUnknowns to a pythonfmu modelDescription.
+
+    ``feedthrough=False`` declares that no output depends on an input
+    (``dependencies=""`` on every output), true of a sampled controller that
+    publishes at the end of its step.
+    """
     root = ET.fromstring(xml_bytes)
     used_units = set()
     variables = root.find("ModelVariables")
@@ -102,6 +122,9 @@ def patch_model_description(xml_bytes: bytes, meta: dict[str, dict]) -> bytes:
     root.insert(list(root).index(cosim) + 1, unit_defs)
 
     structure = root.find("ModelStructure")
+    if not feedthrough:
+        for unknown in structure.find("Outputs"):
+            unknown.set("dependencies", "")
     for old in structure.findall("InitialUnknowns"):
         structure.remove(old)
     if initial_unknowns:
@@ -148,23 +171,82 @@ def build_plant(out_dir: Path) -> Path:
             FMU_SRC / "DoubleWormDrive.py", dest=Path(tmp), project_files=project_files,
             documentation_folder=doc, needsExecutionTool=False,
             canGetAndSetFMUstate=True, canSerializeFMUstate=True)
-        target = out_dir / "DoubleWormDrive.fmu"
-        meta = _variable_meta()
-        with zipfile.ZipFile(raw) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
-            for item in src.infolist():
-                data = src.read(item.filename)
-                if item.filename == "modelDescription.xml":
-                    data = patch_model_description(data, meta)
-                dst.writestr(item.filename, data)
+        return _patched_copy(raw, out_dir / "DoubleWormDrive.fmu", _variable_meta())
+
+
+def _patched_copy(raw: Path, target: Path, meta: dict, feedthrough: bool = True) -> Path:
+    """Copy the pythonfmu archive ``raw`` to ``target`` with its modelDescription patched."""
+    with zipfile.ZipFile(raw) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                data = patch_model_description(data, meta, feedthrough)
+            dst.writestr(item.filename, data)
     return target
+
+
+def _controller_meta() -> dict[str, dict]:
+    from PositionController import INPUTS as C_IN, OUTPUTS as C_OUT, PARAMETERS as C_PAR
+
+    meta: dict[str, dict] = {}
+    for name, kind, unit, _default, (lo, hi), _desc in C_PAR:
+        entry: dict = {"unit": unit}
+        if lo is not None:
+            entry["min"] = lo
+        if hi is not None:
+            entry["max"] = hi
+        meta[name] = entry
+    for name, unit, _desc in C_IN + C_OUT:
+        meta[name] = {"unit": unit}
+    return meta
+
+
+def build_controller(out_dir: Path) -> Path:
+    """Build and patch ``PositionController.fmu`` in ``out_dir``; return its path."""
+    from pythonfmu.builder import FmuBuilder
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="pc_build_") as tmp:
+        raw = FmuBuilder.build_FMU(FMU_SRC / "PositionController.py", dest=Path(tmp),
+                                   project_files=[FMU_SRC / "posctrl_core.py"], needsExecutionTool=False)
+        return _patched_copy(raw, out_dir / "PositionController.fmu", _controller_meta(), feedthrough=False)
+
+
+def loop_configuration():
+    """The harness loop configuration the SSP reproduces (python-control design of LOOP_DRIVE)."""
+    sys.path.insert(0, str(ROOT))
+    from harness.drives import make_config
+
+    return make_config(*LOOP_DRIVE)
+
+
+def build_ssp(out_dir: Path, plant: Path, controller: Path) -> Path:
+    """Write ``RotaryTableLoop.ssp``: SystemStructure.ssd and both FMUs under resources/."""
+    from harness.controller_fmu import parameters, system_structure
+
+    config = loop_configuration()
+    ssd = system_structure(config.plant, parameters(config, LOOP_REFERENCE), LOOP_STOP)
+    target = out_dir / "RotaryTableLoop.ssp"
+    with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("SystemStructure.ssd", ssd)
+        z.write(plant, "resources/DoubleWormDrive.fmu")
+        z.write(controller, "resources/PositionController.fmu")
+    return target
+
+
+def build_all(out_dir: Path) -> list[Path]:
+    """Plant FMU, controller FMU and the SSP of the closed loop."""
+    plant = build_plant(out_dir)
+    controller = build_controller(out_dir)
+    return [plant, controller, build_ssp(out_dir, plant, controller)]
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "dist", help="output folder (default: dist/)")
     args = parser.parse_args(argv)
-    path = build_plant(args.out)
-    print(path)
+    for path in build_all(args.out):
+        print(path)
     return 0
 
 

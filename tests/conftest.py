@@ -15,3 +15,19 @@ def plant_fmu(tmp_path_factory):
     import build_fmu
 
     return build_fmu.build_plant(tmp_path_factory.mktemp("dist"))
+
+
+@pytest.fixture(scope="session")
+def controller_fmu(tmp_path_factory):
+    """Path of a freshly built PositionController.fmu."""
+    import build_fmu
+
+    return build_fmu.build_controller(tmp_path_factory.mktemp("dist-controller"))
+
+
+@pytest.fixture(scope="session")
+def loop_ssp(plant_fmu, controller_fmu):
+    """RotaryTableLoop.ssp built from the session's plant and controller FMUs."""
+    import build_fmu
+
+    return build_fmu.build_ssp(controller_fmu.parent, plant_fmu, controller_fmu)
