@@ -58,10 +58,12 @@ def measure_cell(fmu: str | Path, drive: str, loop: str, scope: Scope = FULL, co
     ``controller`` and ``step`` default to :data:`SERVO` for the loop.
     """
     t0 = time.perf_counter()
-    controller = controller or SERVO[loop][0]
-    step = step or SERVO[loop][1]
+    servo = SERVO.get(loop, (None, None))
+    controller, step = controller or servo[0], step or servo[1]
     row = {"drive": drive, "loop": loop, "controller": controller, "step_s": step}
     try:
+        if servo[0] is None:
+            raise ValueError(f"loop must be one of {', '.join(SERVO)}, not {loop!r}")
         config = make_config(drive, loop, step=step, controller=controller)
         row["gains"] = dict(vars(config.cascade if config.cascade is not None else config.gains))
         with Master(fmu, instance_name=f"{drive}-{loop}") as master:

@@ -17,6 +17,7 @@ def test_a_failing_cell_is_a_row_and_the_others_still_run(plant_fmu):
     assert ok["status"] == "ok" and bad["status"].startswith("error:") and "no-such-drive" in bad["status"]
     text = format_matrix(rows)
     assert "no-such-drive" in text and "error" in text
+    assert measure_cell(plant_fmu, "single-b0", "open", TINY)["status"].startswith("error: loop must be")
     md = format_matrix(rows, markdown=True)
     assert md.splitlines()[1].startswith("|---")
 
