@@ -71,6 +71,7 @@ def _write_json(path: Path, payload: dict) -> None:
 def _cmd_demo(args) -> int:
     from harness.compare import SHORT, compare, format_matrix
     from harness.demo import format_results, run_demo
+    from harness.plots import matrix_plot
 
     out = _out_dir(args, "demo")
     results = run_demo(args.fmu)
@@ -80,6 +81,7 @@ def _cmd_demo(args) -> int:
           "\nfull matrix with ISO 230-2: python -m harness compare):")
     rows = compare(args.fmu, args.drives, args.loops, SHORT, jobs=args.jobs, progress=Progress("demo matrix"))
     print(format_matrix(rows))
+    matrix_plot(rows, out / "demo-matrix.png", "Short comparison matrix (demo)")
     _write_json(out / "demo.json", {"experiment": "demo", "unit": "arcsec", "load_reversal": results,
                                     "matrix": rows})
     print(f"({out / 'demo.json'})")
@@ -177,6 +179,7 @@ def _cmd_preload(args) -> int:
 
 def _cmd_compare(args) -> int:
     from harness.compare import FULL, SHORT, compare, format_matrix
+    from harness.plots import matrix_plot
 
     out = _out_dir(args, "compare")
     scope = SHORT if args.short else FULL
@@ -184,6 +187,7 @@ def _cmd_compare(args) -> int:
     _write_json(out / "compare.json", {"experiment": "compare", "unit": "arcsec", "scope": vars(scope),
                                        "rows": rows})
     (out / "compare.md").write_text(format_matrix(rows, markdown=True) + "\n")
+    matrix_plot(rows, out / "compare.png")
     print(format_matrix(rows))
     print(f"({out / 'compare.json'})")
     return 0 if all(r["status"] == "ok" for r in rows) else 1

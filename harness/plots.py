@@ -91,3 +91,28 @@ def preload_plot(result: dict, path: Path) -> Path:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def matrix_plot(rows: list[dict], path: Path, title: str = "") -> Path:
+    """Comparison matrix as grouped bars per cell: |lost motion|, reversal spike, RMS, ISO A (arcsec, log scale)."""
+    ok = [r for r in rows if r["status"] == "ok"]
+    metrics = [("lost_motion_arcsec", "|lost motion|"), ("reversal_spike_arcsec", "reversal spike"),
+               ("reversal_rms_arcsec", "reversal RMS")]
+    if any("iso_A_arcsec" in r for r in ok):
+        metrics.append(("iso_A_arcsec", "ISO 230-2 A"))
+    x = np.arange(len(ok))
+    width = 0.8 / len(metrics)
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.8 * len(ok) + 2), 4.5))
+    for i, (key, label) in enumerate(metrics):
+        vals = [max(abs(r.get(key, np.nan)), 1e-3) for r in ok]
+        ax.bar(x + (i - (len(metrics) - 1) / 2) * width, vals, width, label=label)
+    ax.set_yscale("log")
+    ax.set_xticks(x, [f"{r['drive']}\n{r['loop']}" for r in ok], fontsize=8)
+    ax.set_ylabel("arcsec at the table")
+    ax.set_title(title or "Comparison matrix")
+    ax.legend(fontsize=8)
+    ax.grid(True, axis="y", which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

@@ -39,6 +39,7 @@ def test_cli_demo_prints_the_load_table_and_the_short_matrix(plant_fmu, capsys, 
                  "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "double worm" in text and "single-b5" in text and "lost motion" in text
+    assert (out / "demo-matrix.png").stat().st_size > 1000
     payload = json.loads((out / "demo.json").read_text())
     row = payload["matrix"][0]
     assert row["status"] == "ok" and len(payload["load_reversal"]) == 3
