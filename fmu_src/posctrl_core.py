@@ -12,9 +12,8 @@ sample time T gives, for C(s) = Kp + Ki/s + Kd s/(T_f s + 1):
 (s: the integrator state in output units).  ``tests/test_posctrl_core.py``
 checks every piece against the harness, sample by sample.
 
-A controller is stepped in two halves so that an FMU can offer its output
-as a function of the current inputs (direct feedthrough) and commit its
-state only in ``doStep``: :meth:`output` is pure, :meth:`update` advances.
+:meth:`PID.update` advances a controller by one sample; :meth:`PID.output`
+evaluates the same sample without changing the state.
 """
 from __future__ import annotations
 
@@ -101,9 +100,6 @@ class Controller:
         speed = 0.0 if self.last_motor is None else (motor - self.last_motor) / self.pid.dt
         return self.kv * e + v_ref - speed, 0.0
 
-    def output(self, e: float, v_ref: float, motor: float) -> float:
-        return self.pid.output(*self._error(e, v_ref, motor))
-
     def update(self, e: float, v_ref: float, motor: float) -> float:
         u = self.pid.update(*self._error(e, v_ref, motor))
         self.last_motor = motor
@@ -143,10 +139,6 @@ class Law:
             return 0.5 * u + tb, 0.5 * u - tb
         common = 0.5 * u + direction * self.drag
         return common + d + self.hold, common - d - self.hold
-
-    def output(self, u: float, direction: float, phi_a: float, phi_b: float) -> tuple[float, float]:
-        d = self.sync.output(-self._rel(phi_a, phi_b)) if self.kind == 3 else 0.0
-        return self._torques(u, direction, d)
 
     def update(self, u: float, direction: float, phi_a: float, phi_b: float) -> tuple[float, float]:
         d = self.sync.update(-self._rel(phi_a, phi_b)) if self.kind == 3 else 0.0
