@@ -193,6 +193,16 @@ def _cmd_compare(args) -> int:
     return 0 if all(r["status"] == "ok" for r in rows) else 1
 
 
+def _cmd_paper(args) -> int:
+    from harness.paper_report import FULL, REDUCED, run
+
+    out = _out_dir(args, "paper")
+    summary = run(out, REDUCED if args.reduced else FULL, log=lambda m: print(m, file=sys.stderr))
+    print((out / "paper.md").read_text())
+    print(f"{len(summary['figures'])} figures, {summary['runtime_s']:.0f} s ({out / 'paper.json'})")
+    return 0
+
+
 def _names(choices):
     def parse(text: str) -> list[str]:
         names = [v.strip() for v in text.split(",") if v.strip()]
@@ -281,6 +291,11 @@ def main(argv=None) -> int:
     cmp_.add_argument("--short", action="store_true", help="short matrix (the demo's): no ISO 230-2")
     cmp_.set_defaults(func=_cmd_compare)
 
+    pap = sub.add_parser("paper", help="the paper's dynamic study regenerated, with Floquet, Lyapunov and rattle analysis")
+    pap.add_argument("--out", type=Path, default=None, help="output folder (default results/paper/)")
+    pap.add_argument("--reduced", action="store_true", help="coarse grids (about a minute); the test runs this")
+    pap.set_defaults(func=_cmd_paper, fmu=None)
+
     args = parser.parse_args(argv)
     try:
         if getattr(args, "jobs", 1) < 1:
@@ -289,7 +304,7 @@ def main(argv=None) -> int:
             raise ValueError("--repeats and --cycles must be >= 1 and --runs >= 2")
         if args.command == "preload" and (not args.preloads or min(args.preloads) < 0 or args.frequency <= 0):
             raise ValueError("--preloads must be non-negative forces and --frequency positive")
-        if not args.fmu.is_file():
+        if args.fmu is not None and not args.fmu.is_file():
             raise FileNotFoundError(f"FMU not found: {args.fmu} (build it with: python build_fmu.py)")
         return args.func(args)
     except Exception as exc:  # noqa: BLE001 - the CLI reports every failure in one line

@@ -27,41 +27,47 @@ T1 = 400.0  #: input torque on the active gear [N.m] (Table 2)
 INPUT_SPEED = 2 * math.pi * 24 / 60  #: 24 r/min [rad/s] (Table 2)
 
 
-def dimensionless(model) -> dict:
-    """The paper's derived and dimensionless parameters, from a model's own parameters."""
+def dimensionless(model, torque: float = T1, speed: float = INPUT_SPEED, length: float = L_CHAR) -> dict:
+    """The paper's derived and dimensionless parameters, from a model's own parameters.
+
+    torque: input torque T1 on the small gear [N.m]; speed: small-gear speed
+    [rad/s]; length: characteristic length l [m].  Adds ``b`` = mesh half-gap / l.
+    """
     I1, I2 = model.params["gear.pinionInertia"], model.params["table.inertia"]
     r1, r2 = model.r1, model.r2
     m_e = I1 * I2 / (I1 * r2 ** 2 + I2 * r1 ** 2)
     k_m = model.k_m
     w0 = math.sqrt(k_m / m_e)
     c = 2 * model.params["mesh.dampingRatio"] * math.sqrt(k_m * m_e)
-    w_e = model.params["gear.pinionTeeth"] * INPUT_SPEED
-    F_m = T1 / r1
+    w_e = model.params["gear.pinionTeeth"] * speed
+    F_m = torque / r1
     return {"m_e": m_e, "F_m": F_m, "omega_0": w0, "omega_e": w_e, "zeta": c / (2 * m_e * w0),
-            "k_a": model.k_n / k_m, "Omega": w_e / w0, "f0": F_m / (m_e * L_CHAR * w0 ** 2),
-            "f_a": model.preset_values["ste_amplitudes"][0] / L_CHAR}
+            "k_a": model.k_n / k_m, "Omega": w_e / w0, "f0": F_m / (m_e * length * w0 ** 2),
+            "f_a": model.preset_values["ste_amplitudes"][0] / length,
+            "b": model.params["mesh.backlash"] / length}
 
 
-def start(model, x0: float = 0.5, v0: float = 0.5) -> dict:
+def start(model, x0: float = 0.5, v0: float = 0.5, torque: float = T1, speed: float = INPUT_SPEED,
+          length: float = L_CHAR) -> dict:
     """Set the paper's initial condition x(0) = x0, x'(0) = v0 and its mean load; return ``dimensionless``.
 
     The small gear turns at the input speed as a rigid body with the table;
     u = delta - eps(psi) with psi(0) = 0 carries the initial deflection.
     """
-    d = dimensionless(model)
+    d = dimensionless(model, torque, speed, length)
     w0, we = d["omega_0"], d["omega_e"]
     eps1 = model.preset_values["ste_amplitudes"][0]
-    delta, delta_dot = L_CHAR * x0, L_CHAR * w0 * v0 + eps1 * we
+    delta, delta_dot = length * x0, length * w0 * v0 + eps1 * we
     w1 = model.w1
-    model.x = [(-w1 * delta / model.r1) / model.rho, (INPUT_SPEED - w1 * delta_dot / model.r1) / model.rho,
-               (1 - w1) * delta / model.r1, INPUT_SPEED + (1 - w1) * delta_dot / model.r1]
-    model.set_inputs(T1 / model.i_w, 0.0, -d["F_m"] * model.r2)
+    model.x = [(-w1 * delta / model.r1) / model.rho, (speed - w1 * delta_dot / model.r1) / model.rho,
+               (1 - w1) * delta / model.r1, speed + (1 - w1) * delta_dot / model.r1]
+    model.set_inputs(torque / model.i_w, 0.0, -d["F_m"] * model.r2)
     return d
 
 
-def x_dimensionless(model, state=None) -> float:
+def x_dimensionless(model, state=None, length: float = L_CHAR) -> float:
     """x = (delta - eps(psi)) / l of mesh A at ``state`` (default: the model's state)."""
     out: dict = {}
     model.derivatives(model.x if state is None else list(state), out=out)
     eps, _ = model.ste(out["meshA.phase"])
-    return (out["meshA.te"] - eps) / L_CHAR
+    return (out["meshA.te"] - eps) / length
