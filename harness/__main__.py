@@ -203,6 +203,128 @@ def _cmd_paper(args) -> int:
     return 0
 
 
+def _backend(args):
+    from harness.sweep import DaskBackend, LocalBackend
+
+    if getattr(args, "scheduler", None):
+        return DaskBackend(args.scheduler)
+    return LocalBackend(args.jobs)
+
+
+def _cmd_sweep(args) -> int:
+    from harness.sweep import SweepProgress, load_cases, run_sweep
+
+    cases = load_cases(args.cases)
+    out = _out_dir(args, "sweep")
+    backend = _backend(args)
+    progress = SweepProgress(len(cases))
+    try:
+        table = run_sweep(cases, args.fmu, backend, out=out, resume=args.resume, progress=progress)
+    finally:
+        getattr(backend, "close", lambda: None)()
+    failed = table[table["status"] != "ok"]
+    print(f"{len(table)} cases on {backend.name}: {len(table) - len(failed)} ok, {len(failed)} failed; "
+          f"{table['runtime_s'].sum():.0f} s of case time ({out / 'sweep.csv'})")
+    for _, row in failed.iterrows():
+        print(f"  {row['case']}: {row['status']}")
+    return 0 if failed.empty else 1
+
+
+def _params(items) -> dict:
+    out = {}
+    for text in items or []:
+        name, sep, value = text.partition("=")
+        if not sep or not name.strip():
+            raise ValueError(f"--param expects NAME=VALUE, got {text!r}")
+        v = value.strip()
+        try:
+            out[name.strip()] = float(v) if v.lower() not in ("true", "false") else v.lower() == "true"
+        except ValueError:
+            out[name.strip()] = v
+    return out
+
+
+def _cmd_tune(args) -> int:
+    from harness.plots import limit_cycle_heatmap
+    from harness.sweep import SweepProgress
+    from harness.tuning import cost_weights, limit_cycle_map, refine_grid, refine_optimize
+
+    out = _out_dir(args, "tune")
+    params = _params(args.param)
+    options = {"n_targets": args.iso_targets, "runs": args.iso_runs}
+    backend = _backend(args)
+    summary = {"loop": args.loop, "method": args.method, "params": params, "cost_weights": cost_weights(),
+               "tuning_options": options, "drives": {}}
+    maps = []
+    lines = ["| drive | linear Kp, Ki | linear PM / GM / bandwidth | co-sim runs | best Kp, Ki (margins kept) | "
+             "cost at design | best cost | best A / spike / settling | best PM / GM / bandwidth |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    try:
+        for drive in args.drives:
+            if args.method == "grid":
+                n = len(args.scales) * len(args.ki_scales)
+                r = refine_grid(drive, args.loop, args.fmu, args.scales, args.ki_scales, backend,
+                                controller=args.controller, params=params, options=options, out=out / drive / "refine",
+                                resume=args.resume, progress=SweepProgress(n, f"tune {drive}"))
+            else:
+                r = refine_optimize(drive, args.loop, args.fmu, args.max_runs, controller=args.controller,
+                                    params=params, options=options, progress=SweepProgress(args.max_runs, f"tune {drive}"))
+                r["table"].to_csv(out / f"{drive}-nelder-mead.csv", index=False)
+            d, best, at = r["design"], r["best"], r["at_design"]
+            kp, ki = ("kv", "ki_v") if d["controller"] == "cascade" else ("kp", "ki")
+            entry = {"design": d, "runs": r["runs"], "best": best, "at_design": at,
+                     "best_ignoring_margins": r.get("best_ignoring_margins"),
+                     "rejected_by_margins": r.get("rejected_by_margins", 0)}
+            lin = d["linear"]
+            if best is not None:
+                lines.append(
+                    f"| {drive} | {d['gains'][kp]:.4g}, {d['gains'][ki]:.4g} | {lin['pm_deg']:.0f} deg / "
+                    f"{lin['gm_dB']:.1f} dB / {lin['bandwidth_rad_s']:.0f} rad/s | {r['runs']} | "
+                    f"{best[f'gain.{kp}']:.4g}, {best[f'gain.{ki}']:.4g} | "
+                    f"{at['m.cost'] if at and at['status'] == 'ok' else float('nan'):.1f} | {best['m.cost']:.1f} | "
+                    f"{best['m.iso_A_arcsec']:.2f} / {best['m.spike_arcsec']:.1f} / {best['m.settling_time_s']:.3f} | "
+                    f"{best['lin.pm_deg']:.0f} deg / {best['lin.gm_dB']:.1f} dB / {best['lin.bandwidth_rad_s']:.0f} rad/s |")
+                free = r.get("best_ignoring_margins")
+                if free is not None and free["case"] != best["case"]:
+                    lines.append(f"| {drive}, margins ignored | | | | {free[f'gain.{kp}']:.4g}, {free[f'gain.{ki}']:.4g} | "
+                                 f"| {free['m.cost']:.1f} | {free['m.iso_A_arcsec']:.2f} / {free['m.spike_arcsec']:.1f} / "
+                                 f"{free['m.settling_time_s']:.3f} | {free['lin.pm_deg']:.0f} deg / "
+                                 f"{free['lin.gm_dB']:.1f} dB / {free['lin.bandwidth_rad_s']:.0f} rad/s |")
+                if r.get("rejected_by_margins"):
+                    lines.append(f"| {drive}: {r['rejected_by_margins']} candidates rejected by the linear margins "
+                                 f"without a co-simulation | | | | | | | | |")
+            if args.map:
+                n = len(args.map_kp) * len(args.map_ki)
+                m = limit_cycle_map(drive, args.loop, args.fmu, args.map_kp, args.map_ki, backend,
+                                    controller=args.controller, params=params, out=out / drive / "map",
+                                    resume=args.resume, progress=SweepProgress(n, f"map {drive}"))
+                maps.append(m)
+                entry["map"] = m["summary"]
+            summary["drives"][drive] = entry
+    finally:
+        getattr(backend, "close", lambda: None)()
+    if maps:
+        limit_cycle_heatmap(maps, out / "limit_cycles.png")
+        lines += ["", "| drive | grid points | linearly stable | limit cycles (in stable region) | smallest rest "
+                  "amplitude, stable region | max bandwidth, stable | max bandwidth, stable, no limit cycle | "
+                  "max bandwidth, margins met, no limit cycle |", "|---|---|---|---|---|---|---|---|"]
+
+        def bw(v):
+            return "none" if v != v else f"{v:.0f} rad/s"
+
+        for m in maps:
+            s = m["summary"]
+            lines.append(f"| {m['design']['drive']} | {s['points']} | {s['linearly_stable']} | {s['limit_cycles']} "
+                         f"({s['limit_cycles_in_stable_region']}) | {s['min_amplitude_stable_arcsec']:.3g} arcsec | "
+                         f"{bw(s['max_bandwidth_stable_rad_s'])} | {bw(s['max_bandwidth_without_limit_cycle_rad_s'])} | "
+                         f"{bw(s['max_bandwidth_with_margins_without_limit_cycle_rad_s'])} |")
+    _write_json(out / "tune.json", summary)
+    (out / "tune.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    print(f"({out / 'tune.json'})")
+    return 0
+
+
 def _names(choices):
     def parse(text: str) -> list[str]:
         names = [v.strip() for v in text.split(",") if v.strip()]
@@ -291,6 +413,36 @@ def main(argv=None) -> int:
     cmp_.add_argument("--short", action="store_true", help="short matrix (the demo's): no ISO 230-2")
     cmp_.set_defaults(func=_cmd_compare)
 
+    swp = sub.add_parser("sweep", help="run the cases of a TOML file (grid or list) locally or on Dask; one table")
+    common(swp, "sweep")
+    swp.add_argument("cases", type=Path, help="TOML case file ([base], [grid], [[case]])")
+    swp.add_argument("--jobs", type=int, default=1, help="local worker processes (default 1)")
+    swp.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786")
+    swp.add_argument("--resume", action="store_true", help="skip the cases already in <out>/sweep.jsonl")
+    swp.set_defaults(func=_cmd_sweep)
+
+    tun = sub.add_parser("tune", help="linear design, co-simulation refinement and the limit-cycle map of the gains")
+    common(tun, "tune")
+    tun.add_argument("--drives", type=_names(list(DRIVES)), default=["single-b20", "double"],
+                     help="comma-separated drives (default single-b20,double)")
+    tun.add_argument("--loop", choices=["semi", "full"], default="full", help="loop to tune (default full)")
+    tun.add_argument("--controller", choices=["pid", "cascade"], default=None,
+                     help="default: PID semi-closed, cascade fully closed")
+    tun.add_argument("--method", choices=["grid", "nelder-mead"], default="grid", help="refinement search")
+    tun.add_argument("--scales", type=_numbers, default=_numbers("0.5,1,2"), help="Kp scales of the grid")
+    tun.add_argument("--ki-scales", type=_numbers, default=_numbers("0.5,1,2"), help="Ki scales of the grid")
+    tun.add_argument("--max-runs", type=int, default=16, help="co-simulations for nelder-mead")
+    tun.add_argument("--iso-targets", type=int, default=3, help="targets of the abridged ISO 230-2 cycle in the cost")
+    tun.add_argument("--iso-runs", type=int, default=2, help="runs of the abridged ISO 230-2 cycle (>= 2)")
+    tun.add_argument("--map", action="store_true", help="also map limit cycles over (Kp, Ki)")
+    tun.add_argument("--map-kp", type=_numbers, default=_numbers("0.5,0.75,1,1.5,2,3"), help="Kp scales of the map")
+    tun.add_argument("--map-ki", type=_numbers, default=_numbers("0,0.5,1,2,4,8"), help="Ki scales of the map")
+    tun.add_argument("--param", action="append", help="FMU parameter override NAME=VALUE (repeatable)")
+    tun.add_argument("--jobs", type=int, default=1, help="local worker processes (default 1)")
+    tun.add_argument("--scheduler", default=None, help="Dask scheduler address")
+    tun.add_argument("--resume", action="store_true", help="skip cases already in the output's sweep.jsonl files")
+    tun.set_defaults(func=_cmd_tune)
+
     pap = sub.add_parser("paper", help="the paper's dynamic study regenerated, with Floquet, Lyapunov and rattle analysis")
     pap.add_argument("--out", type=Path, default=None, help="output folder (default results/paper/)")
     pap.add_argument("--reduced", action="store_true", help="coarse grids (about a minute); the test runs this")
@@ -302,6 +454,11 @@ def main(argv=None) -> int:
             raise ValueError("--jobs must be >= 1")
         if getattr(args, "repeats", 1) < 1 or getattr(args, "runs", 2) < 2 or getattr(args, "cycles", 1) < 1:
             raise ValueError("--repeats and --cycles must be >= 1 and --runs >= 2")
+        if args.command == "tune" and (min(args.scales + args.ki_scales) <= 0 or min(args.map_kp) <= 0
+                                       or min(args.map_ki) < 0 or args.max_runs < 3
+                                       or args.iso_targets < 1 or args.iso_runs < 2):
+            raise ValueError("gain scales must be positive (map Ki scales >= 0), --max-runs >= 3, "
+                             "--iso-targets >= 1 and --iso-runs >= 2")
         if args.command == "preload" and (not args.preloads or min(args.preloads) < 0 or args.frequency <= 0):
             raise ValueError("--preloads must be non-negative forces and --frequency positive")
         if args.fmu is not None and not args.fmu.is_file():

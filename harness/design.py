@@ -193,9 +193,21 @@ def margins(model: TwoMass, gains: PIDGains, dt: float, loop: str) -> dict:
     first -180 deg phase crossing above the gain crossover.  Stability is
     checked from the closed-loop poles.
     """
-    c_d = ct.ss(ct.c2d(gains.transfer_function(), dt, "tustin"))
+    c_d = _discrete_controller(gains, dt)
     p_d = ct.c2d(model.state_space(loop), dt, "zoh")
     return loop_margins(ct.series(c_d, p_d), dt)
+
+
+def _discrete_controller(gains: PIDGains, dt: float) -> ct.StateSpace:
+    """Tustin discretisation of a PID as a state-space system.
+
+    A pure gain (ki = kd = 0) becomes a static gain: python-control's
+    ss(c2d(tf)) would carry a spurious state at z = 1 (A = 1, C = 0) that
+    reads as a closed-loop pole on the unit circle.
+    """
+    if not gains.ki and not gains.kd:
+        return _gain([[gains.kp]], dt)
+    return ct.ss(ct.c2d(gains.transfer_function(), dt, "tustin"))
 
 
 def _differentiator(dt: float) -> ct.StateSpace:
@@ -221,7 +233,7 @@ def cascade_margins(model: TwoMass, gains: CascadeGains, dt: float, loop: str,
     position integrator at z = 1).
     """
     w = _frequency_grid(dt, 4000)
-    c_v = ct.ss(ct.c2d(gains.velocity_pi.transfer_function(), dt, "tustin"))
+    c_v = _discrete_controller(gains.velocity_pi, dt)
     p_semi = ct.c2d(model.state_space("semi"), dt, "zoh")
     p_loop = p_semi if loop == "semi" else ct.c2d(model.state_space(loop), dt, "zoh")
     g_v = ct.series(p_semi, _differentiator(dt))
@@ -244,7 +256,7 @@ def cascade_closed_loop(model: TwoMass, gains: CascadeGains, dt: float, loop: st
     u = C_v(z) (Kv (r - y_loop) - D(z) y_semi), the reference velocity
     feed-forward left out (a step reference has none after its first sample).
     """
-    c_v = ct.ss(ct.c2d(gains.velocity_pi.transfer_function(), dt, "tustin"))
+    c_v = _discrete_controller(gains.velocity_pi, dt)
     plant2 = ct.c2d(model.state_space("both"), dt, "zoh")
     select = np.array([[1.0, 0.0], [0.0, 0.0]])
     select[1, 0 if loop == "semi" else 1] = 1.0

@@ -9,6 +9,7 @@ up to that step.
 from __future__ import annotations
 
 import shutil
+import time
 from pathlib import Path
 from typing import Callable, Mapping
 
@@ -65,6 +66,9 @@ class Master:
         self._slave.instantiate(callbacks=self._callbacks, loggingOn=True)
         self._used = False
         self._closed = False
+        #: wall time spent inside fmi2DoStep during the last :meth:`run`, and over the instance's life [s]
+        self.step_seconds = 0.0
+        self.total_step_seconds = 0.0
 
     # --- logging ------------------------------------------------------------
     def _log(self, env, instance, status, category, message):
@@ -135,6 +139,7 @@ class Master:
         data = np.zeros(n + 1, dtype=dtype)
         s = self._slave
         self.messages.clear()
+        self.step_seconds = 0.0
         if self._used:
             s.reset()
         self._used = True
@@ -164,7 +169,11 @@ class Master:
                 for name in out_names:
                     row[name] = y[name]
                 if k < n:
+                    t_step = time.perf_counter()
                     s.doStep(currentCommunicationPoint=t, communicationStepSize=step)
+                    dt_step = time.perf_counter() - t_step
+                    self.step_seconds += dt_step
+                    self.total_step_seconds += dt_step
                 if progress is not None and (k % 500 == 0 or k == n):
                     progress(k, n)
         except FMICallException as exc:

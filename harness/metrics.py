@@ -65,10 +65,16 @@ def limit_cycle(t, x, min_amplitude: float = 0.0) -> dict:
 
 
 def step_metrics(t, y, target: float, start: float = 0.0) -> dict:
-    """Overshoot [%] and 2 % settling time of a step response (python-control's step_info)."""
+    """Overshoot [%], 2 % settling time and 10-90 % rise time of a step response (python-control's step_info).
+
+    A response that never reaches 90 % of the step has no rise or settling time (NaN) and no overshoot.
+    """
     import control as ct
 
     yn = (np.asarray(y) - start) / (target - start)
+    if not np.max(yn) >= 0.9:
+        # never reached 90 % of the step: python-control's step_info has no rise time to index
+        return {"overshoot_percent": 0.0, "settling_time_s": float("nan"), "rise_time_s": float("nan")}
     info = ct.step_info(yn, timepts=np.asarray(t) - t[0], yfinal=1.0)
     return {"overshoot_percent": float(info["Overshoot"]), "settling_time_s": float(info["SettlingTime"]),
             "rise_time_s": float(info["RiseTime"])}

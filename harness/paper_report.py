@@ -30,12 +30,15 @@ class Scope:
     sample: int = 48
     lyap_periods: int = 200
     rattle_periods: int = 250
+    section_settle: int = 200
+    section_sample: int = 400
     classify: bool = True
 
 
 FULL = Scope()
 REDUCED = Scope(tau_end=400.0, floquet_Omegas=24, floquet_kas=9, floquet_steps=600, light_Omegas=6, strong_Omegas=6,
-                lyap_Omegas=3, settle=30, sample=16, lyap_periods=60, rattle_periods=60, classify=False)
+                lyap_Omegas=3, settle=30, sample=16, lyap_periods=60, rattle_periods=60, section_settle=60,
+                section_sample=64, classify=False)
 
 
 def run(out: Path, scope: Scope = FULL, log=print) -> dict:
@@ -75,9 +78,11 @@ def run(out: Path, scope: Scope = FULL, log=print) -> dict:
         figs[f"bifurcation_{name}"] = paper_plots.bifurcation_diagram(rat[name], out / f"bifurcation_{name}.png", title)
         figs[f"response_{name}"] = paper_plots.frequency_response(rat[name], out / f"response_{name}.png", title)
     figs["lyapunov"] = paper_plots.lyapunov_plot(rat["lyapunov"], out / "lyapunov.png")
-    sections = {"conventional, Omega = 1": ps.section_and_spectrum(ps.RATTLE_STRONG),
-                "preloaded, Omega = 1": ps.section_and_spectrum(ps.RATTLE_STRONG.with_(f0=ps.RATTLE_STRONG.f0 + ps.PRELOAD_F)),
-                "paper point, k_a = 0.4": ps.section_and_spectrum(ps.with_ka(base, 0.4), settle=30, sample=64)}
+    n_set, n_smp = scope.section_settle, scope.section_sample
+    sections = {"conventional, Omega = 1": ps.section_and_spectrum(ps.RATTLE_STRONG, n_set, n_smp),
+                "preloaded, Omega = 1": ps.section_and_spectrum(ps.RATTLE_STRONG.with_(f0=ps.RATTLE_STRONG.f0 + ps.PRELOAD_F),
+                                                                n_set, n_smp),
+                "paper point, k_a = 0.4": ps.section_and_spectrum(ps.with_ka(base, 0.4), 30, 64)}
     figs["sections"] = paper_plots.section_plot(sections, out / "sections.png", "Steady states: Poincare, FFT, Lyapunov")
 
     log("dimensional model ...")

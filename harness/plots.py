@@ -116,3 +116,55 @@ def matrix_plot(rows: list[dict], path: Path, title: str = "") -> Path:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def limit_cycle_heatmap(results: list[dict], path: Path, metric: str = "m.rest_amplitude_arcsec") -> Path:
+    """Heatmap of a rest-experiment metric over (Kp, Ki) per drive, with the linear stability region outlined.
+
+    ``results``: :func:`harness.tuning.limit_cycle_map` outputs.  Cells the
+    linear model calls unstable are hatched; cells with a detected limit cycle
+    (column ``limit_cycle``) carry an 'x'; the linear design (scales 1, 1) is ringed.
+    """
+    fig, axes = plt.subplots(1, len(results), figsize=(5.2 * len(results), 4.4), squeeze=False)
+    vmax = max(float(np.nanmax(np.abs(r["table"][metric].astype(float)))) for r in results) or 1.0
+    for ax, r in zip(axes[0], results):
+        t = r["table"]
+        sp, si = r["kp_scales"], r["ki_scales"]
+        z = np.full((len(si), len(sp)), np.nan)
+        stable = np.zeros_like(z, dtype=bool)
+        cyc = np.zeros_like(z, dtype=bool)
+        for n, (_, row) in enumerate(t.iterrows()):
+            i, j = n % len(si), n // len(si)
+            z[i, j] = float(row[metric]) if row["status"] == "ok" else np.nan
+            stable[i, j] = bool(row["lin.stable"])
+            cyc[i, j] = bool(row["limit_cycle"])
+        pc = ax.pcolormesh(np.arange(len(sp) + 1), np.arange(len(si) + 1), np.log10(np.maximum(z, 1e-3)),
+                           cmap="magma", vmin=-3, vmax=np.log10(vmax), shading="flat")
+        ax.contourf(np.arange(len(sp)) + 0.5, np.arange(len(si)) + 0.5, (~stable).astype(float), levels=[0.5, 1.5],
+                    hatches=["///"], colors="none")
+        ax.contour(np.arange(len(sp)) + 0.5, np.arange(len(si)) + 0.5, stable.astype(float), levels=[0.5],
+                   colors="c", linewidths=1.5)
+        for i in range(len(si)):
+            for j in range(len(sp)):
+                if cyc[i, j]:
+                    ax.text(j + 0.5, i + 0.5, "x", ha="center", va="center", color="w", fontsize=10)
+        if 1.0 in sp and 1.0 in si:
+            ax.plot(sp.index(1.0) + 0.5, si.index(1.0) + 0.5, "o", mfc="none", mec="c", ms=14)
+        d = r["design"]
+        ax.set_xticks(np.arange(len(sp)) + 0.5, [f"{s:g}" for s in sp])
+        ax.set_yticks(np.arange(len(si)) + 0.5, [f"{s:g}" for s in si])
+        ax.set_xlabel(f"{r['kp']} / {d['gains'][r['kp']]:.3g}")
+        ax.set_ylabel(f"{r['ki']} / {d['gains'][r['ki']]:.3g}")
+        s = r["summary"]
+        bw = s["max_bandwidth_without_limit_cycle_rad_s"]
+        bw_text = "none" if not np.isfinite(bw) else f"{bw:.0f} rad/s"
+        ax.set_title(f"{d['drive']} ({d['loop']}, {d['controller']}): {s['limit_cycles']} of {s['points']} points "
+                     f"hunt\nlargest linear bandwidth without a limit cycle: {bw_text}", fontsize=9)
+        fig.colorbar(pc, ax=ax, label="log10 rest amplitude [arcsec]")
+    thr = results[0]["summary"]["threshold_arcsec"]
+    fig.suptitle(f"x: limit cycle in co-simulation (> {thr:g} arcsec); hatched: linear model unstable; "
+                 "cyan: linear stability boundary; ring: linear design", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

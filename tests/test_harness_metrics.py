@@ -45,3 +45,10 @@ def test_step_metrics_of_a_second_order_response():
     m = step_metrics(t, y, 1.0)
     assert m["overshoot_percent"] == pytest.approx(100 * math.exp(-math.pi * zeta / math.sqrt(1 - zeta ** 2)),
                                                    rel=1e-3)
+
+
+def test_step_metrics_of_a_response_that_never_reaches_90_percent():
+    """A stuck or slow axis (first order, tau = 1 s, observed 1 s: 63 %) has no rise or settling time."""
+    t = np.linspace(0.0, 1.0, 1001)
+    m = step_metrics(t, 1 - np.exp(-t), 1.0)
+    assert np.isnan(m["rise_time_s"]) and np.isnan(m["settling_time_s"]) and m["overshoot_percent"] == 0.0
