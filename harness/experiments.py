@@ -54,16 +54,16 @@ def lost_motion(master, config: LoopConfig, positions, repeats: int = 3, approac
     approaches from the - side (coming up); the experiment's value is the mean
     over positions.  A drive whose table lags the motor has a positive lost motion.
     """
-    moves, labels = [], []
+    moves, labels = [(positions[0] - approach, 0.0, *FAST)], []  # from the table's rest at 0
     for p in positions:
         for r in range(repeats):
             for side in (-1, 1):
                 moves += _positioning(p, side, approach, hold)
                 labels.append((p, r, side))
-    ref, reads = sequence(moves, positions[0] - approach, *FAST)
+    ref, reads = sequence(moves, 0.0, *FAST)
     stop = math.ceil(reads[-1] / config.step) * config.step
     record = run_loop(master, config, ref, round(stop, 9), progress=progress)
-    read = _read(record, reads[1::2])
+    read = _read(record, reads[2::2])
     offsets = {"+": [[] for _ in positions], "-": [[] for _ in positions]}
     for (p, r, side), angle in zip(labels, read):
         i = list(positions).index(p)

@@ -61,3 +61,17 @@ def test_experiment_step_does_not_change_the_measured_lost_motion(master):
     fast = lost_motion(master, make_config("single-b5", "semi"), [0.0], repeats=1)[0]
     exact = lost_motion(master, make_config("single-b5", "semi", internal_step=0.0), [0.0], repeats=1)[0]
     assert fast["lost_motion_arcsec"] == pytest.approx(exact["lost_motion_arcsec"], rel=0.01)
+
+
+@pytest.mark.parametrize("experiment", ["lost_motion", "iso230_test"])
+def test_reference_starts_at_the_table_rest_without_a_jump(master, experiment):
+    """The table rests at 0: the reference starts there and moves with bounded acceleration (no step at t = 0)."""
+    config = make_config("single-b0", "semi")
+    if experiment == "lost_motion":
+        _, record = lost_motion(master, config, [math.radians(30.0)], repeats=1)
+    else:
+        _, record = iso230_test(master, config, [math.radians(10.0)], runs=2)
+    ref = record["reference"]
+    assert ref[0] == 0.0
+    # the fastest move (3 rad/s, 10 rad/s^2) changes the reference by at most v dt per 1 ms step
+    assert np.max(np.abs(np.diff(ref))) <= 3.0 * config.step * (1 + 1e-9)
