@@ -370,7 +370,8 @@ def dimensional_study(periods_paper: float = 300.0, rattle_periods: int = 250) -
     3. The same gear and speed with the preload's mean mesh force (1000 N):
        contact never lost, period-1.
     """
-    from harness.paper_reduction import PAPER_CONFIG, start, x_dimensionless
+    from harness.paper_reduction import PAPER_CONFIG, dimensionless, start, x_dimensionless
+    from harness.steady_state import impact_regime, poincare_period, spectrum
     from wormdrive_model import DriveModel
 
     out = {}
@@ -388,11 +389,9 @@ def dimensional_study(periods_paper: float = 300.0, rattle_periods: int = 250) -
     out["paper"] = {"tau": tau, "x_model": np.array(xm), "x_eq10": xr,
                     "error": float(np.max(np.abs(np.array(xm) - xr)) / np.max(np.abs(xr)))}
 
-    from harness.paper_reduction import dimensionless as dimless
-
     cfg = rattle_config()
     probe = DriveModel(cfg)
-    d0 = dimless(probe, torque=1.0, speed=1.0, length=RATTLE_LENGTH)
+    d0 = dimensionless(probe, torque=1.0, speed=1.0, length=RATTLE_LENGTH)
     speed = RATTLE_STRONG.Omega * d0["omega_0"] / probe.params["gear.pinionTeeth"]
     for name, f0 in (("conventional", RATTLE_STRONG.f0), ("preloaded", RATTLE_STRONG.f0 + PRELOAD_F)):
         torque = f0 * d0["m_e"] * RATTLE_LENGTH * d0["omega_0"] ** 2 * probe.r1
@@ -405,8 +404,6 @@ def dimensional_study(periods_paper: float = 300.0, rattle_periods: int = 250) -
         per = 128
         x = a["x"][settle * per:]
         pts = np.column_stack([x[::per], np.zeros(len(x[::per]))])
-        from harness.steady_state import impact_regime, poincare_period, spectrum
-
         spec = spectrum(a["tau"][settle * per:], x, dd["Omega"])
         lam = _dimensional_lyapunov(cfg, torque, speed, y0, rattle_periods // 2)
         ref = classify(osc, y0, settle_periods=settle, sample_periods=rattle_periods - settle, lyap_periods=200)
