@@ -59,8 +59,8 @@ def run(out: Path, scope: Scope = FULL, log=print) -> dict:
     log("Tables 3 and 4, Figs. 5 and 6 ...")
     t3 = ps.table3(base, scope.tau_end, classify_cases=scope.classify)
     t4 = ps.table4(base, scope.tau_end, classify_cases=scope.classify)
-    runs5 = [(f"zeta = {z}", ps.response_metrics(base.with_(zeta=z), scope.tau_end)) for z, _, _ in ps.TABLE3]
-    runs6 = [(f"k_a = {k}", ps.response_metrics(ps.with_ka(base, k), scope.tau_end)) for k, _, _ in ps.TABLE4]
+    runs5 = [(f"zeta = {r['zeta']}", r) for r in t3]  # the rows carry their time histories
+    runs6 = [(f"k_a = {r['k_a']}", r) for r in t4]
     figs["fig5"] = paper_plots.family(runs5, out / "fig5.png", "Fig. 5 regenerated: mesh damping ratio")
     figs["fig6"] = paper_plots.family(runs6, out / "fig6.png", "Fig. 6 regenerated: stiffness fluctuation ratio")
 

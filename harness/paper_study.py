@@ -186,12 +186,16 @@ def _case_classification(osc: GearOscillator, y0=X0) -> dict:
 
 
 def table3(base: GearOscillator, tau_end: float = 600.0, classify_cases: bool = True) -> list[dict]:
-    """Table 3 regenerated: transient duration and steady amplitude against zeta, with verdicts."""
+    """Table 3 regenerated: transient duration and steady amplitude against zeta, with verdicts.
+
+    Each row also carries its time histories ``tau``, ``x`` and ``x_ss`` (Fig. 5).
+    """
     rows = []
     for zeta, t_paper, words in TABLE3:
         m = response_metrics(base.with_(zeta=zeta), tau_end)
         row = {"zeta": zeta, "paper_transient": t_paper, "paper_amplitude": words,
-               **{k: m[k] for k in ("transient_duration", "zeta_tau", "ss_amplitude", "ss_dynamic", "ss_mean", "settled")}}
+               **{k: m[k] for k in ("transient_duration", "zeta_tau", "ss_amplitude", "ss_dynamic", "ss_mean", "settled",
+                                    "tau", "x", "x_ss")}}
         if classify_cases:
             row["classification"] = _case_classification(base.with_(zeta=zeta))
         rows.append(row)
@@ -216,6 +220,8 @@ def table3(base: GearOscillator, tau_end: float = 600.0, classify_cases: bool = 
 def table4(base: GearOscillator, tau_end: float = 600.0, classify_cases: bool = True) -> list[dict]:
     """Table 4 regenerated: transient amplitude and steady-state behaviour against k_a, with verdicts.
 
+    Each row also carries its time histories ``tau``, ``x`` and ``x_ss`` (Fig. 6).
+
     Verdict rules (row verdict = the worse of its two columns): the
     transient column reproduces when the transient amplitude falls with k_a
     and stays within the paper's word relative to k_a = 0 (moderate <= 0.75,
@@ -230,7 +236,8 @@ def table4(base: GearOscillator, tau_end: float = 600.0, classify_cases: bool = 
         osc = with_ka(base, k_a)
         m = response_metrics(osc, tau_end)
         row = {"k_a": k_a, "paper_transient": t_words, "paper_steady": s_words,
-               **{k: m[k] for k in ("transient_amplitude", "ss_amplitude", "ss_dynamic", "ss_mean", "transient_duration")}}
+               **{k: m[k] for k in ("transient_amplitude", "ss_amplitude", "ss_dynamic", "ss_mean", "transient_duration",
+                                    "tau", "x", "x_ss")}}
         row["relative_amplitude"] = row["ss_amplitude"] / row["ss_mean"]
         row["classification"] = _case_classification(osc) if classify_cases else {
             "label": "period-1", "floquet_exponent": floquet_exponent(osc), "lyapunov": float("nan")}

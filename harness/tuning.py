@@ -41,13 +41,14 @@ def _controller(loop: str, controller: str | None) -> str:
     return controller or ("cascade" if loop == "full" else "pid")
 
 
-def linear_metrics(params: dict, loop: str, gains, step: float) -> dict:
+def linear_metrics(params: dict, loop: str, gains, step: float, model=None) -> dict:
     """Stability, margins and closed-loop bandwidth of ``gains`` on the two-mass model of ``params``.
 
     For the cascade the position loop's values are reported (the velocity
-    loop's PM/GM are added with a ``v_`` prefix).
+    loop's PM/GM are added with a ``v_`` prefix).  ``model``: the
+    :class:`harness.design.TwoMass` of ``params`` if the caller has it.
     """
-    model = two_mass_model(params)
+    model = model or two_mass_model(params)
     if isinstance(gains, CascadeGains):
         inner, outer = cascade_margins(model, gains, step, loop)
         return {"stable": bool(outer["stable"]), "pm_deg": outer["phase_margin_deg"], "gm_dB": outer["gain_margin_dB"],
@@ -75,8 +76,9 @@ def _gain_obj(design: dict, gains: dict):
 
 def _with_linear(table, design: dict, step: float):
     kp, ki = KP_KI[design["controller"]]
+    model = two_mass_model(design["plant"])  # one model for every row
     lin = [linear_metrics(design["plant"], design["loop"], _gain_obj(design, {kp: r[f"gain.{kp}"], ki: r[f"gain.{ki}"]}),
-                          step) for _, r in table.iterrows()]
+                          step, model) for _, r in table.iterrows()]
     for key in ("stable", "pm_deg", "gm_dB", "bandwidth_rad_s"):
         table[f"lin.{key}"] = [m[key] for m in lin]
     return table
