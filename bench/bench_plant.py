@@ -5,7 +5,7 @@ Prints ratios measured in one run (not a test; numbers vary by machine):
 1. Real-time factor of DoubleWormDrive.fmu stepped by fmpy at a 1 ms
    communication step, for both presets and both drive modes
    (simulated seconds per wall-clock second; > 1 is faster than real time).
-2. The paper-reduction case of tests/test_wormdrive_model_paper_reduction.py:
+2. The paper-reduction case of tests/double_worm_drive/test_paper_configuration.py:
    wall time of the model's fixed-step RK4 (default step rule) against scipy
    ``solve_ivp`` RK45 and LSODA on the *same* model right-hand side, with
    their tolerances tightened until they reach the RK4 result's accuracy
@@ -25,12 +25,10 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT), str(ROOT / "fmu_src")]
 
-from harness.master import Master  # noqa: E402
-from harness.paper_reduction import PAPER_CONFIG, start, x_dimensionless  # noqa: E402
-from wormdrive_model import DriveModel  # noqa: E402
+from harness.cosim.master import DEFAULT_FMU, Master
+from double_worm_drive.paper_configuration import PAPER_CONFIG, start, x_dimensionless
+from double_worm_drive.model import DriveModel
 
 
 def real_time_factors(fmu: Path, sim_time: float = 0.2) -> None:
@@ -59,7 +57,7 @@ def reduction_cost() -> None:
                                   + fa * Om ** 2 * math.sin(Om * t)],
                     (0, t_eval[-1] * w0), [0.5, 0.5], t_eval=t_eval * w0, method="DOP853", rtol=1e-12, atol=1e-12)
     scale = np.max(np.abs(ref.y[0]))
-    x0 = list(model.x)
+    x0 = model.state
 
     t0 = time.perf_counter()
     xs = [x_dimensionless(model)]
@@ -88,10 +86,10 @@ def reduction_cost() -> None:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--fmu", type=Path, default=ROOT / "dist" / "DoubleWormDrive.fmu")
+    parser.add_argument("--fmu", type=Path, default=DEFAULT_FMU)
     args = parser.parse_args(argv)
     if not args.fmu.is_file():
-        print(f"FMU not found: {args.fmu} (python build_fmu.py)", file=sys.stderr)
+        print(f"FMU not found: {args.fmu} (python -m harness build)", file=sys.stderr)
         return 2
     real_time_factors(args.fmu)
     reduction_cost()

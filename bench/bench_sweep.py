@@ -6,7 +6,7 @@ Prints figures measured in one run (not a test; numbers vary by machine):
    (``single-b0``, semi-closed PID) at 32 proportional gains (``--duration``
    shortens the cases, which raises the share of the fixed per-worker cost).  Run serially
    in this process (one FMU instance, reset between cases), then on
-   :class:`harness.sweep.LocalBackend` with 2 spawned workers.  Cases per
+   :class:`harness.cosim.backends.LocalBackend` with 2 spawned workers.  Cases per
    second for each, the speedup and the scaling efficiency (speedup / 2).
 2. Where the time goes, from the same runs:
    - per worker, once: process start (spawn, import), FMU extraction and
@@ -19,16 +19,16 @@ Usage: python bench/bench_sweep.py [--fmu dist/DoubleWormDrive.fmu] [--cases 32]
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT), str(ROOT / "fmu_src")]
 
-from harness.sweep import LocalBackend, _worker_master, grid, run_sweep  # noqa: E402
+from harness.cosim.backends import LocalBackend, worker_master
+from harness.campaigns.cases import grid
+from harness.campaigns.runner import run_sweep
+from harness.cosim.master import DEFAULT_FMU
 
 
 def _cases(n: int, duration: float = 1.0):
@@ -52,20 +52,20 @@ def _startup(fmu: Path) -> dict:
 
 def _import_harness() -> float:
     t = time.perf_counter()
-    import harness.sweep  # noqa: F401
-    import harness.drives  # noqa: F401
+    import harness.campaigns.runner  # noqa: F401
+    import harness.servo.drives  # noqa: F401
 
     return time.perf_counter() - t
 
 
 def _instantiate(fmu: str) -> float:
     t = time.perf_counter()
-    _worker_master(fmu)
+    worker_master(fmu)
     return time.perf_counter() - t
 
 
 def _design() -> float:
-    from harness.sweep import build_config
+    from harness.campaigns.runner import build_config
 
     t = time.perf_counter()
     build_config(_cases(1)[0])
@@ -74,7 +74,7 @@ def _design() -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--fmu", type=Path, default=ROOT / "dist" / "DoubleWormDrive.fmu")
+    ap.add_argument("--fmu", type=Path, default=DEFAULT_FMU)
     ap.add_argument("--cases", type=int, default=32)
     ap.add_argument("--duration", type=float, default=1.0, help="simulated seconds per case")
     args = ap.parse_args()

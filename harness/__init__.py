@@ -1,4 +1,4 @@
 """Co-simulation harness for the DoubleWormDrive FMU (fmpy master, experiments, CLI)."""
-from harness.master import Master, SimulationError
+from harness.cosim.master import Master, SimulationError
 
 __all__ = ["Master", "SimulationError"]

@@ -1,0 +1,92 @@
+"""Fixed-step classical RK4 with the friction return mapping, its step rule and the divergence guard.
+
+Integer sub-step time: a communication step is split into ``n`` equal
+internal steps (:func:`substeps`); the friction elements' slip positions are
+corrected after every accepted step (:func:`.equations.update_slip`).  Pure
+standard library; the C kernel implements :func:`advance` with the same
+operation order.
+"""
+from __future__ import annotations
+
+import math
+
+from .equations import derivatives, update_slip
+
+#: RK4 step rule constant: h <= STEP_RULE_FACTOR / omega_max.  At h omega = 0.2 the
+#: classical RK4 relative frequency error (h omega)^4 / 120 is 1.3e-5 and the amplitude
+#: error (h omega)^6 / 144 is 4.4e-7 per step for the stiffest mode (docs/model.md).
+STEP_RULE_FACTOR = 0.2
+#: Internal steps are 1 ms divided by a whole number, so common communication steps are multiples.
+STEP_RULE_BASE = 1e-3
+#: A state component beyond this magnitude is treated as divergence.
+DIVERGENCE_BOUND = 1e8
+#: Stability limit of classical RK4 on the imaginary axis, |h omega| <= 2 sqrt(2).
+RK4_STABILITY_LIMIT = 2.0 * math.sqrt(2.0)
+
+
+class DivergenceError(RuntimeError):
+    """The state became non-finite or unbounded during integration."""
+
+
+def automatic_step(omega_max: float) -> float:
+    """Internal step [s] of the automatic rule: 1 ms / ceil(1 ms omega_max / STEP_RULE_FACTOR)."""
+    h_raw = STEP_RULE_FACTOR / omega_max
+    return STEP_RULE_BASE / math.ceil(STEP_RULE_BASE / h_raw)
+
+
+def stable_step_limit(omega_max: float) -> float:
+    """Largest internal step [s] inside RK4's stability limit for the stiffest mode, 2 sqrt(2) / omega_max."""
+    return RK4_STABILITY_LIMIT / omega_max
+
+
+def rk4_step(f, x, h):
+    """One classical RK4 step of length ``h`` [s] of ``dx/dt = f(x)``; returns the new state."""
+    k1 = f(x)
+    k2 = f([xi + 0.5 * h * ki for xi, ki in zip(x, k1)])
+    k3 = f([xi + 0.5 * h * ki for xi, ki in zip(x, k2)])
+    k4 = f([xi + h * ki for xi, ki in zip(x, k3)])
+    h6 = h / 6.0
+    return [xi + h6 * (a + 2.0 * b + 2.0 * c + d) for xi, a, b, c, d in zip(x, k1, k2, k3, k4)]
+
+
+def substeps(h: float, step: float) -> tuple[int, float]:
+    """Number and length [s] of internal steps for a communication step ``step`` [s].
+
+    A step that is a whole multiple of the internal step ``h`` uses ``h``
+    itself, so results do not depend on the communication step.
+    """
+    if not (step > 0.0 and math.isfinite(step)):
+        raise ValueError(f"communication step size {step!r} must be positive and finite")
+    n = round(step / h)
+    if n >= 1 and abs(n * h - step) <= 1e-9 * step:
+        return n, h
+    n = math.ceil(step / h)
+    return n, step / n
+
+
+def step_once(k, x, slip, inputs, h):
+    """One internal step: RK4 with the slip positions held, then the return mapping; returns (x, slip)."""
+    x = rk4_step(lambda s: derivatives(k, s, slip, inputs), x, h)
+    return x, update_slip(k, x, slip)
+
+
+def advance(k, x, slip, inputs, h, step, omega_max):
+    """Integrate over one communication step ``step`` [s] with the inputs held; returns (x, slip).
+
+    Raises ``DivergenceError`` if the state becomes non-finite or exceeds
+    :data:`DIVERGENCE_BOUND`; the arguments are never changed, so the
+    caller keeps the state before the step.
+    """
+    n, hh = substeps(h, step)
+    try:
+        for _ in range(n):
+            x, slip = step_once(k, x, slip, inputs, hh)
+        bad = next((i for i, v in enumerate(x) if not abs(v) <= DIVERGENCE_BOUND), None)
+    except (OverflowError, ValueError, ZeroDivisionError):
+        bad = -1
+    if bad is not None:
+        raise DivergenceError(
+            f"state diverged within the step (internal step {hh:.3e} s; the stability limit of RK4 "
+            f"is about 2.8/omega_max = {stable_step_limit(omega_max):.3e} s); reduce solver.internalStep "
+            "or set it to 0 for the automatic rule")
+    return x, slip

@@ -1,0 +1,171 @@
+"""FMI 2.0 co-simulation slave of the double worm-gear anti-backlash drive.
+
+Thin FMI plumbing: it maps FMI variables onto :class:`DriveModel` and turns
+bad input into FMI error statuses with a log message.  The physics lives in
+the ``wormdrive_*`` modules shipped as resources (imported by plain name).
+
+Errors never raise a Python exception across the FMI boundary: pythonfmu
+0.7 turns one into fmi2Fatal and then releases the slave's Python objects
+twice (``handle_py_exception`` calls ``cleanPyObject`` and so does the
+destructor), which corrupts the host process.  Instead (docs/using-the-fmu.md):
+
+* an invalid parameter: ``fmi2ExitInitializationMode`` logs an error naming
+  the parameter, its value and the allowed range; outputs then read NaN and
+  every ``fmi2DoStep`` returns fmi2Discard repeating that message;
+* a non-finite input, a non-positive step or a diverging state:
+  ``fmi2DoStep`` returns fmi2Discard after an error log naming the cause and
+  the time; the state stays at the start of the failed step;
+* setting a parameter after initialization: an error log; the value is ignored.
+"""
+from __future__ import annotations
+
+import math
+
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.enums import Fmi2Initial, Fmi2Status
+
+from double_worm_drive.signals import CALCULATED, INPUTS, OUTPUTS, calculated_values
+from double_worm_drive.model import DivergenceError, DriveModel
+from double_worm_drive.parameters import PARAMETERS, defaults
+
+_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+
+
+class DoubleWormDrive(Fmi2Slave):
+    """Double worm-gear anti-backlash rotary-table drive (drive.mode 1) or its single-worm baseline (0)."""
+
+    author = "double-worm-drive developers"
+    description = ("Double worm-gear anti-backlash rotary-table drive: two worm chains preloaded "
+                   "against one table gear; lumped torsional model with mesh stiffness variation, "
+                   "STE, backlash, worm friction and preload")
+    version = "0.2.0"
+    license = "MIT"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._values = defaults()
+        self._inputs = {s.name: 0.0 for s in INPUTS}
+        self._model: DriveModel | None = None
+        self._outputs: dict = {}
+        self._calculated: dict = {}
+        self._initialized = False
+        self._error: str | None = None  # why the parameters do not make a model
+        for spec in PARAMETERS:
+            self.register_variable(_TYPES[spec.kind](
+                spec.name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                description=f"[{spec.unit or '1'}] {spec.description} Range {spec.range_text()}.",
+                getter=self._param_getter(spec.name), setter=self._param_setter(spec.name)))
+        for sig in INPUTS:
+            self.register_variable(Real(
+                sig.name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
+                description=sig.description, getter=self._input_getter(sig.name),
+                setter=self._input_setter(sig.name)))
+        for sig in OUTPUTS:
+            self.register_variable(_TYPES[sig.kind](
+                sig.name, causality=Fmi2Causality.output,
+                variability=Fmi2Variability.continuous if sig.kind == "Real" else Fmi2Variability.discrete,
+                initial=Fmi2Initial.calculated, description=sig.description,
+                getter=self._output_getter(sig.name)))
+        for sig in CALCULATED:
+            self.register_variable(_TYPES[sig.kind](
+                sig.name, causality=Fmi2Causality.calculatedParameter, variability=Fmi2Variability.fixed,
+                initial=Fmi2Initial.calculated, description=sig.description,
+                getter=self._calculated_getter(sig.name)))
+
+    # --- variable accessors -------------------------------------------------
+    def _param_getter(self, name):
+        return lambda: self._values[name]
+
+    def _param_setter(self, name):
+        def setter(value):
+            if self._initialized:
+                self.log(f"parameter {name} cannot be changed after initialization; "
+                         f"{value!r} ignored", Fmi2Status.error)
+                return
+            self._values[name] = value
+            self._model = None
+            self._error = None
+        return setter
+
+    def _input_getter(self, name):
+        return lambda: self._inputs[name]
+
+    def _input_setter(self, name):
+        def setter(value):
+            self._inputs[name] = value
+        return setter
+
+    def _output_getter(self, name):
+        kind = next(s.kind for s in OUTPUTS if s.name == name)
+
+        def getter():
+            if self._ensure_model() is None:
+                return math.nan if kind == "Real" else 0
+            return self._outputs[name]
+        return getter
+
+    def _calculated_getter(self, name):
+        kind = next(s.kind for s in CALCULATED if s.name == name)
+
+        def getter():
+            if self._ensure_model() is None:
+                return math.nan if kind == "Real" else False
+            return self._calculated[name]
+        return getter
+
+    # --- helpers ------------------------------------------------------------
+    def _ensure_model(self) -> DriveModel | None:
+        """The model for the current parameters, or None (reason in ``self._error``)."""
+        if self._model is None and self._error is None:
+            try:
+                model = DriveModel(self._values)
+                self._outputs = model.outputs()
+                self._calculated = calculated_values(model)
+                self._model = model
+            except Exception as exc:  # noqa: BLE001 - nothing may cross the FMI boundary
+                self._error = f"invalid parameters: {exc}"
+        return self._model
+
+    # --- FMI lifecycle ------------------------------------------------------
+    def exit_initialization_mode(self):
+        if self._ensure_model() is None:
+            self.log(self._error, Fmi2Status.error)
+        self._initialized = True
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        model = self._ensure_model()
+        if model is None:
+            self.log(f"doStep at t = {current_time!r} s refused: {self._error}", Fmi2Status.error)
+            return False
+        try:
+            for name, value in self._inputs.items():
+                if not math.isfinite(value):
+                    raise ValueError(f"input {name} = {value!r} is not finite at t = {current_time!r} s")
+            model.set_inputs(self._inputs["motorA.torque"], self._inputs["motorB.torque"],
+                             self._inputs["table.loadTorque"])
+            model.advance(step_size)
+            self._outputs = model.outputs()
+        except (ValueError, DivergenceError) as exc:
+            self.log(f"doStep at t = {current_time!r} s, step {step_size!r} s: {exc}", Fmi2Status.error)
+            return False
+        except Exception as exc:  # noqa: BLE001 - a bug must not crash the host either
+            self.log(f"doStep at t = {current_time!r} s: internal error {exc!r}", Fmi2Status.error)
+            return False
+        return True
+
+    # --- FMU state ----------------------------------------------------------
+    def _get_fmu_state(self):
+        model = self._ensure_model()
+        return {"values": dict(self._values), "inputs": dict(self._inputs),
+                "initialized": self._initialized, "model": None if model is None else model.get_state()}
+
+    def _set_fmu_state(self, state):
+        self._values = dict(state["values"])
+        self._inputs = dict(state["inputs"])
+        self._model = None
+        self._error = None
+        model = self._ensure_model()
+        if model is not None and state["model"] is not None:
+            model.set_state(state["model"])
+            self._outputs = model.outputs()
+        self._initialized = bool(state["initialized"])

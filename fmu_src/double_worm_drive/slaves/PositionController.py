@@ -1,0 +1,164 @@
+"""FMI 2.0 co-simulation slave: the rotary table's position controller and torque-distribution law.
+
+FMI plumbing around ``double_worm_drive.controller``; its variables are ``double_worm_drive.controller_interface``.  Inputs are the plant's measured angles
+(and optionally a reference); outputs are the two motor torques.  The
+controller samples its inputs at the start of each step, t_k, and publishes
+the torques it computes at the end, t_{k+1}: a digital servo with one
+sample of computation delay.  The outputs therefore do not depend on the
+current inputs (no direct feedthrough, declared in the modelDescription),
+so Jacobi and Gauss-Seidel masters give the same loop, and it equals the
+harness loop run with ``LoopConfig.delay = 1`` (docs/using-the-fmu.md).
+Before the first step the torques are 0.
+
+As in the plant FMU, no Python exception crosses the FMI boundary (pythonfmu
+0.7 double-frees the slave after one): invalid parameters log an error at
+exitInitializationMode and every doStep is then refused with fmi2Discard;
+non-finite inputs refuse the step with a message naming the input and time.
+
+The parameter/input accessors repeat the plant slave's few lines on purpose:
+a helper module shared by both FMUs would be imported under one name into a
+host that loads both, and pythonfmu FMUs must not share module names
+(pythonfmu issue #228).
+"""
+from __future__ import annotations
+
+import math
+
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu.enums import Fmi2Initial, Fmi2Status
+
+from double_worm_drive.controller import PID, Controller, Law, direction_of, quantize, reference
+from double_worm_drive.controller_interface import INPUTS, OUTPUTS, PARAMETERS, validate
+
+class PositionController(Fmi2Slave):
+    """Rotary-table position controller: PID or P-PI cascade, encoders, torque-distribution law."""
+
+    author = "double-worm-drive developers"
+    description = ("Position controller of the double worm-gear rotary table: quantised encoder feedback, "
+                   "discrete PID or P-PI cascade (Tustin) with saturation and anti-windup, and the "
+                   "torque-distribution law of the drive")
+    version = "0.2.0"
+    license = "MIT"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._values = {p[0]: p[3] for p in PARAMETERS}
+        self._inputs = {name: 0.0 for name, _u, _d in INPUTS}
+        self._ctrl = None
+        self._law = None
+        self._error = None
+        self._initialized = False
+        self._time = 0.0
+        self._out = (0.0,) * len(OUTPUTS)
+        for name, kind, unit, default, rng, desc in PARAMETERS:
+            cls = Integer if kind == "Integer" else Real
+            self.register_variable(cls(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                                       description=f"[{unit}] {desc}", getter=self._param_getter(name),
+                                       setter=self._param_setter(name)))
+        for name, unit, desc in INPUTS:
+            self.register_variable(Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
+                                        description=f"[{unit}] {desc}", getter=self._input_getter(name),
+                                        setter=self._input_setter(name)))
+        for index, (name, unit, desc) in enumerate(OUTPUTS):
+            self.register_variable(Real(name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+                                        initial=Fmi2Initial.calculated, description=f"[{unit}] {desc}",
+                                        getter=self._output_getter(index)))
+
+    # --- variable accessors -------------------------------------------------
+    def _param_getter(self, name):
+        return lambda: self._values[name]
+
+    def _param_setter(self, name):
+        def setter(value):
+            if self._initialized:
+                self.log(f"parameter {name} cannot be changed after initialization; {value!r} ignored",
+                         Fmi2Status.error)
+                return
+            self._values[name] = value
+            self._ctrl = None
+            self._error = None
+        return setter
+
+    def _input_getter(self, name):
+        return lambda: self._inputs[name]
+
+    def _input_setter(self, name):
+        def setter(value):
+            self._inputs[name] = value
+        return setter
+
+    def _output_getter(self, index):
+        def getter():
+            if not self._ensure():
+                return math.nan
+            return self._out[index]
+        return getter
+
+    # --- controller ---------------------------------------------------------
+    def _ensure(self) -> bool:
+        if self._ctrl is None and self._error is None:
+            try:
+                v = self._values
+                validate(v)
+                dt, umax, aw = v["controller.sampleTime"], v["controller.torqueLimit"], int(v["controller.antiwindup"])
+                if int(v["controller.kind"]) == 0:
+                    pid = PID(v["pid.kp"], v["pid.ki"], v["pid.kd"], v["pid.tf"], dt, umax, aw, v["pid.kff"])
+                    self._ctrl = Controller(0, pid)
+                else:
+                    pid = PID(v["cascade.kpv"], v["cascade.kiv"], 0.0, 1e-3, dt, umax, aw)
+                    self._ctrl = Controller(1, pid, v["cascade.kv"])
+                sync = PID(v["sync.kp"], v["sync.ki"], v["sync.kd"], v["sync.tf"], dt, umax)
+                self._law = Law(int(v["law.kind"]), v["law.holdTorque"], v["law.dragTorque"], v["law.biasTorque"],
+                                v["law.fadeTorque"], sync, v["drive.totalRatio"], int(v["encoder.motorCounts"]))
+            except Exception as exc:  # noqa: BLE001 - nothing may cross the FMI boundary
+                self._ctrl, self._error = None, f"invalid parameters: {exc}"
+        return self._ctrl is not None
+
+    def _evaluate(self) -> tuple:
+        v, y = self._values, self._inputs
+        n, counts = v["drive.totalRatio"], int(v["encoder.motorCounts"])
+        motor = quantize(y["motorA.angle"], counts)
+        if int(v["feedback.motors"]) == 2:
+            motor = 0.5 * (motor + quantize(y["motorB.angle"], counts))
+        motor /= n
+        measured = motor if int(v["feedback.loop"]) == 0 else quantize(y["table.angle"], int(v["encoder.tableCounts"]))
+        ref, v_ref = reference(int(v["reference.source"]), self._time, y["reference.angle"], y["reference.speed"],
+                               v["reference.amplitude"], v["reference.frequency"], v["reference.startTime"])
+        e = ref - measured
+        direction = direction_of(v_ref, v["law.fadeSpeed"])
+        u = self._ctrl.update(e, v_ref, motor)
+        ta, tb = self._law.update(u, direction, y["motorA.angle"], y["motorB.angle"])
+        return ta, tb, u, ref, e
+
+    # --- FMI lifecycle ------------------------------------------------------
+    def setup_experiment(self, start_time, stop_time, tolerance):
+        self._time = float(start_time or 0.0)
+
+    def exit_initialization_mode(self):
+        if not self._ensure():
+            self.log(self._error, Fmi2Status.error)
+        self._initialized = True
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        if not self._ensure():
+            self.log(f"doStep at t = {current_time!r} s refused: {self._error}", Fmi2Status.error)
+            return False
+        dt = self._values["controller.sampleTime"]
+        if not abs(step_size - dt) <= 1e-9 * dt:
+            self.log(f"doStep at t = {current_time!r} s: communication step {step_size!r} s differs from "
+                     f"controller.sampleTime = {dt!r} s (the controller is discretised at its sample time)",
+                     Fmi2Status.error)
+            return False
+        for name, value in self._inputs.items():
+            if not math.isfinite(value):
+                self.log(f"doStep at t = {current_time!r} s: input {name} = {value!r} is not finite",
+                         Fmi2Status.error)
+                return False
+        try:
+            self._time = current_time
+            self._out = self._evaluate()
+            self._time = current_time + step_size
+        except Exception as exc:  # noqa: BLE001
+            self.log(f"doStep at t = {current_time!r} s: internal error {exc!r}", Fmi2Status.error)
+            return False
+        return True

@@ -1,0 +1,251 @@
+"""Command line: ``python -m harness <command> [options]`` (or ``double-worm-drive <command>``).
+
+Every experiment writes ``<out>/<experiment>.json`` (metrics and raw data)
+and PNG plots to ``--out`` (default ``results/<experiment>/``); ``build``
+writes the FMUs and the SSP.  This module only parses: every option is
+checked by its argparse type, so bad arguments, a missing or broken FMU and
+an unwritable output folder give a one-line message and exit code 2
+(``--debug`` shows the traceback).  The commands are :mod:`harness.commands`.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from harness import commands
+from harness.cosim.master import DEFAULT_FMU, require_fmu
+from harness.servo.defaults import DEFAULT_CONTROLLER, LOOPS
+
+PROG = "python -m harness"
+
+
+class _Parser(argparse.ArgumentParser):
+    """Bad arguments: one line on stderr and exit code 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+class _Help(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Show defaults; keep the descriptions' line breaks."""
+
+
+# --------------------------------------------------------------------------- argument types
+def _number(text: str, what: str, ok, rule: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+    if not math.isfinite(v) or not ok(v):
+        raise argparse.ArgumentTypeError(f"expected {what} ({rule}), got {text!r}")
+    return v
+
+
+def positive(text: str) -> float:
+    """A finite number > 0."""
+    return _number(text, "a positive number", lambda v: v > 0, "finite, > 0")
+
+
+def non_negative(text: str) -> float:
+    """A finite number >= 0."""
+    return _number(text, "a non-negative number", lambda v: v >= 0, "finite, >= 0")
+
+
+def finite(text: str) -> float:
+    """Any finite number."""
+    return _number(text, "a finite number", lambda v: True, "finite")
+
+
+def at_least(n: int):
+    """An integer >= ``n``."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {n}, got {text!r}") from None
+        if v < n:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {n}, got {text!r}")
+        return v
+    parse.__name__ = f"integer >= {n}"
+    return parse
+
+
+def number_list(check=finite):
+    """Comma-separated numbers, each checked by ``check``; at least one."""
+    def parse(text: str) -> list[float]:
+        values = [check(v) for v in text.split(",") if v.strip()]
+        if not values:
+            raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}")
+        return values
+    return parse
+
+
+def angles(text: str) -> list[float]:
+    """Comma-separated finite angles in degrees -> radians."""
+    return [math.radians(v) for v in number_list(finite)(text)]
+
+
+def names(choices):
+    """Comma-separated names from ``choices``; at least one."""
+    def parse(text: str) -> list[str]:
+        found = [v.strip() for v in text.split(",") if v.strip()]
+        bad = [n for n in found if n not in choices]
+        if bad or not found:
+            raise argparse.ArgumentTypeError(f"expected names from {', '.join(choices)}, got {text!r}")
+        return found
+    return parse
+
+
+def param_item(text: str) -> tuple[str, object]:
+    """``NAME=VALUE``: a number, true/false, or a string."""
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip():
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    v = value.strip()
+    if v.lower() in ("true", "false"):
+        return name.strip(), v.lower() == "true"
+    try:
+        number = float(v)
+    except ValueError:
+        return name.strip(), v
+    if not math.isfinite(number):
+        raise argparse.ArgumentTypeError(f"expected a finite value for {name.strip()}, got {v!r}")
+    return name.strip(), number
+
+
+def fmu_file(text: str) -> Path:
+    """An existing FMU file (the message says how to build the default one)."""
+    try:
+        return require_fmu(Path(text))
+    except FileNotFoundError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+# --------------------------------------------------------------------------- the parser
+def build_parser() -> argparse.ArgumentParser:
+    """The CLI's parser: every subcommand and its validated options."""
+    from harness.experiments.matrix import MATRIX_DRIVES
+    from harness.servo.drives import DRIVES
+
+    parser = _Parser(prog=PROG, description=__doc__.splitlines()[0], formatter_class=_Help)
+    parser.add_argument("--debug", action="store_true", help="show tracebacks")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def command(name, help_text, func, fmu=True, out=True):
+        p = sub.add_parser(name, help=help_text, description=help_text, formatter_class=_Help)
+        if fmu:
+            p.add_argument("--fmu", type=fmu_file, default=str(DEFAULT_FMU), help="plant FMU")
+        if out:
+            p.add_argument("--out", type=Path, default=None, help=f"output folder (default results/{name}/)")
+        p.set_defaults(func=func)
+        return p
+
+    def matrix_args(p, default_jobs):
+        p.add_argument("--drives", type=names(list(DRIVES)), default=list(MATRIX_DRIVES),
+                       help="comma-separated drives")
+        p.add_argument("--loops", type=names(list(LOOPS)), default=list(LOOPS), help="comma-separated loops")
+        p.add_argument("--jobs", type=at_least(1), default=default_jobs, help="worker processes")
+
+    def drive_args(p):
+        p.add_argument("--drive", choices=list(DRIVES), default="double", help="drive configuration")
+        p.add_argument("--loop", choices=list(LOOPS), default="semi",
+                       help="semi-closed (motor encoder) or fully closed (table encoder)")
+        p.add_argument("--controller", choices=["pid", "cascade"], default=None,
+                       help="position PID or P-PI cascade (default: " +
+                            ", ".join(f"{c} {lp}-closed" for lp, c in DEFAULT_CONTROLLER.items()) + ")")
+
+    b = command("build", "build DoubleWormDrive.fmu, PositionController.fmu and RotaryTableLoop.ssp "
+                         "from the installed package (about 10 s)", commands.cmd_build, fmu=False, out=False)
+    b.add_argument("--out", type=Path, default=commands.DEFAULT_BUILD_OUT, help="output folder")
+
+    demo = command("demo", "table-load reversal and the short comparison matrix (about 2 minutes)",
+                   commands.cmd_demo)
+    matrix_args(demo, 2)
+
+    lm = command("lost-motion", "approach positions from both sides; lost motion in arcsec (about 30 s)",
+                 commands.cmd_lost_motion)
+    drive_args(lm)
+    lm.add_argument("--positions", type=angles, default="0,90,200", help="degrees, comma-separated")
+    lm.add_argument("--repeats", type=at_least(1), default=3, help="approaches per side and position")
+
+    iso = command("iso230", "ISO 230-2 bidirectional positioning test of the rotary axis (minutes)",
+                  commands.cmd_iso230)
+    drive_args(iso)
+    iso.add_argument("--runs", type=at_least(2), default=5, help="runs per direction (ISO: 5)")
+    iso.add_argument("--n-targets", type=at_least(2), default=9, help="number of targets (ISO: >= 8)")
+    iso.add_argument("--targets", type=angles, default=None, help="explicit targets in degrees")
+
+    rev = command("reversal", "sine or triangle tracking with reversals: spike, delay, RMS error (about 10 s)",
+                  commands.cmd_reversal)
+    drive_args(rev)
+    rev.add_argument("--kind", choices=["sine", "triangle"], default="sine", help="reference shape")
+    rev.add_argument("--amplitude", type=positive, default=0.5, help="amplitude [deg]")
+    rev.add_argument("--cycles", type=at_least(1), default=2, help="number of cycles")
+
+    pre = command("preload", "preload sufficiency: lost motion under steady + alternating table load (minutes)",
+                  commands.cmd_preload)
+    pre.add_argument("--preloads", type=number_list(non_negative), default="500,800,1000,1100,1200,1500,2000",
+                     help="assembly forces [N], comma-separated")
+    pre.add_argument("--steady-load", type=finite, default=-400.0, help="steady table torque [N.m]")
+    pre.add_argument("--disturbance", type=non_negative, default=200.0, help="alternating torque amplitude [N.m]")
+    pre.add_argument("--frequency", type=positive, default=10.0, help="disturbance frequency [Hz]")
+    pre.add_argument("--backlash", type=non_negative, default=10.0, help="gear-mesh half-gap b [um]")
+    pre.add_argument("--threshold", type=positive, default=0.5, help="lost-motion threshold [arcsec]")
+
+    cmp_ = command("compare", "comparison matrix: drives x loops, lost motion, reversal, ISO 230-2 "
+                              "(the full matrix takes tens of minutes)", commands.cmd_compare)
+    matrix_args(cmp_, 1)
+    cmp_.add_argument("--short", action="store_true", help="short matrix (the demo's): no ISO 230-2")
+
+    swp = command("sweep", "run the cases of a TOML file (grid or list) locally or on Dask; one table",
+                  commands.cmd_sweep)
+    swp.add_argument("cases", type=Path, help="TOML case file ([base], [grid], [[case]])")
+    swp.add_argument("--jobs", type=at_least(1), default=1, help="local worker processes")
+    swp.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786")
+    swp.add_argument("--resume", action="store_true", help="skip the cases already in <out>/sweep.jsonl")
+
+    tun = command("tune", "linear design, co-simulation refinement and the limit-cycle map of the gains (minutes)",
+                  commands.cmd_tune)
+    tun.add_argument("--drives", type=names(list(DRIVES)), default=["single-b20", "double"],
+                     help="comma-separated drives")
+    tun.add_argument("--loop", choices=list(LOOPS), default="full", help="loop to tune")
+    tun.add_argument("--controller", choices=["pid", "cascade"], default=None,
+                     help="default: the loop's default controller")
+    tun.add_argument("--method", choices=["grid", "nelder-mead"], default="grid", help="refinement search")
+    tun.add_argument("--scales", type=number_list(positive), default="0.5,1,2", help="Kp scales of the grid")
+    tun.add_argument("--ki-scales", type=number_list(positive), default="0.5,1,2", help="Ki scales of the grid")
+    tun.add_argument("--max-runs", type=at_least(3), default=16, help="co-simulations for nelder-mead")
+    tun.add_argument("--iso-targets", type=at_least(1), default=3,
+                     help="targets of the abridged ISO 230-2 cycle in the cost")
+    tun.add_argument("--iso-runs", type=at_least(2), default=2, help="runs of the abridged ISO 230-2 cycle")
+    tun.add_argument("--map", action="store_true", help="also map limit cycles over (Kp, Ki)")
+    tun.add_argument("--map-kp", type=number_list(positive), default="0.5,0.75,1,1.5,2,3", help="Kp scales of the map")
+    tun.add_argument("--map-ki", type=number_list(non_negative), default="0,0.5,1,2,4,8", help="Ki scales of the map")
+    tun.add_argument("--param", type=param_item, action="append", help="FMU parameter override NAME=VALUE (repeatable)")
+    tun.add_argument("--jobs", type=at_least(1), default=1, help="local worker processes")
+    tun.add_argument("--scheduler", default=None, help="Dask scheduler address")
+    tun.add_argument("--resume", action="store_true", help="skip cases already in the output's sweep.jsonl files")
+
+    pap = command("paper", "the paper's dynamic study regenerated, with Floquet, Lyapunov and rattle analysis "
+                           "(about 2 minutes; --reduced about 25 s)", commands.cmd_paper, fmu=False)
+    pap.add_argument("--reduced", action="store_true", help="coarse grids; the test runs this")
+    return parser
+
+
+def main(argv=None) -> int:
+    """Run one command; 0 on success, 1 when a matrix or sweep has failed rows, 2 on an error."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a bad argument (2, its one line already printed)
+        return int(exc.code or 0)
+    try:
+        return args.func(args)
+    except Exception as exc:  # noqa: BLE001 - the CLI reports every failure in one line
+        if args.debug:
+            raise
+        text = " ".join(str(exc).split())
+        print(f"{PROG} {args.command}: error: {text}", file=sys.stderr)
+        return 2

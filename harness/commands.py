@@ -1,0 +1,287 @@
+"""The CLI's commands: each runs an experiment, writes its JSON and figures, and prints a summary.
+
+:mod:`harness.cli` parses and validates the arguments and calls one of the
+``cmd_*`` functions with them; any exception becomes the CLI's one-line
+error.  JSON output is strict (:func:`write_json`).
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from harness.metrics.keys import REVERSAL_DELAY, REVERSAL_RMS, REVERSAL_SPIKE
+from harness.progress import Progress
+from harness.servo.defaults import CONTROL_STEP, default_controller
+from harness.units import ARCSEC_PER_RAD
+
+
+#: Where ``build`` writes the FMUs and the SSP, relative to the working directory.
+DEFAULT_BUILD_OUT = Path("dist")
+#: Version of the JSON layout the commands write (``schema_version``).
+SCHEMA_VERSION = 2
+
+
+def cmd_build(args) -> int:
+    from harness.cosim.build import build_all
+
+    for path in build_all(args.out):
+        print(path)
+    return 0
+
+
+def out_dir(args, name: str) -> Path:
+    out = args.out if args.out is not None else Path("results") / name
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise OSError(f"cannot write to output folder {out}: {exc.strerror or exc}") from None
+    return out
+
+
+def _strict(value):
+    """``value`` with NaN and infinities as None and numpy scalars and arrays as plain Python."""
+    if isinstance(value, dict):
+        return {str(k): _strict(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_strict(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _strict(value.tolist())
+    if isinstance(value, (np.floating, np.integer, np.bool_)):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+def write_json(path: Path, payload: dict) -> None:
+    """Strict JSON (no NaN or Infinity: null) with the schema version, package version and command line."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        package_version = version("double-worm-drive")
+    except PackageNotFoundError:
+        package_version = None
+    head = {"schema_version": SCHEMA_VERSION, "package_version": package_version, "command_line": sys.argv}
+    fmu = payload.get("fmu")
+    if fmu is not None and Path(fmu).is_file():
+        import hashlib
+
+        head["fmu_sha256"] = hashlib.sha256(Path(fmu).read_bytes()).hexdigest()
+    path.write_text(json.dumps(_strict({**head, **payload}), indent=2, allow_nan=False))
+
+
+def cmd_demo(args) -> int:
+    from harness.experiments.matrix import SHORT, compare, format_matrix
+    from harness.experiments.demo import format_results, run_demo
+    from harness.experiments.plots import matrix_plot
+
+    out = out_dir(args, "demo")
+    results = run_demo(args.fmu)
+    print("Table-load reversal, motors unpowered (the self-locking worms hold):")
+    print(format_results(results))
+    print("\nShort comparison matrix (closed position loop; arcsec at the table, measured by the table angle;"
+          "\nfull matrix with ISO 230-2: python -m harness compare):")
+    rows = compare(args.fmu, args.drives, args.loops, SHORT, jobs=args.jobs, progress=Progress("demo matrix"))
+    print(format_matrix(rows))
+    matrix_plot(rows, out / "demo-matrix.png", "Short comparison matrix (demo)")
+    write_json(out / "demo.json", {"experiment": "demo", "fmu": str(args.fmu), "unit": "arcsec", "load_reversal": results,
+                                    "matrix": rows})
+    print(f"({out / 'demo.json'})")
+    return 0
+
+
+def closed_loop(args, name: str, run):
+    """Shared frame of the closed-loop experiments: output folder, loop configuration, FMU, JSON.
+
+    ``run(master, config, progress)`` returns ``(result, record)``; the JSON
+    holds the drive, loop, gains, plant parameters and the result.
+    """
+    from harness.cosim.master import Master
+    from harness.servo.drives import make_config
+
+    out = out_dir(args, name)
+    controller = default_controller(args.loop, args.controller)
+    config = make_config(args.drive, args.loop, step=CONTROL_STEP, controller=controller)
+    with Master(args.fmu) as master:
+        result, record = run(master, config, Progress(f"{name} {args.drive}/{args.loop}"))
+    gains = config.cascade if config.cascade is not None else config.gains
+    payload = {"experiment": name, "fmu": str(args.fmu), "drive": args.drive, "loop": args.loop, "controller": controller,
+               "step_s": config.step, "unit": "arcsec", "gains": dict(vars(gains)), "plant": config.plant, **result}
+    return out, payload, result, record
+
+
+def cmd_lost_motion(args) -> int:
+    from harness.experiments.positioning import lost_motion
+    from harness.experiments.plots import lost_motion_plot
+
+    out, payload, result, _ = closed_loop(args, "lost-motion", lambda m, c, p: lost_motion(
+        m, c, args.positions, repeats=args.repeats, progress=p))
+    write_json(out / "lost-motion.json", payload)
+    lost_motion_plot(result, out / "lost-motion.png", f"{args.drive}, {args.loop}-closed loop: "
+                                                      f"lost motion {result['lost_motion_arcsec']:.3f} arcsec")
+    print(f"{args.drive} {args.loop}-closed: lost motion {result['lost_motion_arcsec']:.3f} arcsec "
+          f"({out / 'lost-motion.json'})")
+    return 0
+
+
+def cmd_iso230(args) -> int:
+    from harness.experiments.positioning import iso230_test
+    from harness.metrics.iso230 import rotary_targets
+    from harness.experiments.plots import iso230_plot
+
+    targets = args.targets if args.targets else rotary_targets(args.n_targets)
+    out, payload, result, _ = closed_loop(args, "iso230", lambda m, c, p: iso230_test(
+        m, c, targets, runs=args.runs, progress=p))
+    write_json(out / "iso230.json", payload)
+    iso230_plot(result, out / "iso230.png", f"ISO 230-2, {args.drive}, {args.loop}-closed loop")
+    print(f"{args.drive} {args.loop}-closed ISO 230-2 [arcsec]: A {result['A']:.3f}  E {result['E']:.3f}  "
+          f"M {result['M']:.3f}  R {result['R']:.3f}  B {result['B']:.3f} ({out / 'iso230.json'})")
+    return 0
+
+
+def cmd_reversal(args) -> int:
+    from harness.experiments.tracking import reversal
+    from harness.experiments.plots import time_plot
+
+    out, payload, result, record = closed_loop(args, "reversal", lambda m, c, p: reversal(
+        m, c, args.kind, amplitude=math.radians(args.amplitude), cycles=args.cycles, progress=p))
+    payload.update({"time_s": record["time"].tolist(), "reference_arcsec": (record["reference"] * ARCSEC_PER_RAD).tolist(),
+                    "table_angle_arcsec": (record["table.angle"] * ARCSEC_PER_RAD).tolist()})
+    write_json(out / "reversal.json", payload)
+    rec = np.zeros(len(record), dtype=[("time", float), ("tracking error", float)])
+    rec["time"] = record["time"]
+    rec["tracking error"] = (record["reference"] - record["table.angle"]) * ARCSEC_PER_RAD
+    time_plot(rec, out / "reversal.png", names=("tracking error",), ylabel="arcsec",
+              title=f"{args.kind} reversal, {args.drive}, {args.loop}-closed loop")
+    print(f"{args.drive} {args.loop}-closed {args.kind}: spike {result[REVERSAL_SPIKE]:.3f} arcsec, "
+          f"delay {result[REVERSAL_DELAY] * 1e3:.1f} ms, RMS {result[REVERSAL_RMS]:.3f} arcsec "
+          f"({out / 'reversal.json'})")
+    return 0
+
+
+def cmd_preload(args) -> int:
+    from harness.experiments.preload import preload_sweep
+    from harness.cosim.master import Master
+    from harness.experiments.plots import preload_plot
+
+    out = out_dir(args, "preload")
+    with Master(args.fmu) as master:
+        result = preload_sweep(master, args.preloads, args.steady_load, args.disturbance,
+                               frequency=args.frequency, backlash=args.backlash * 1e-6,
+                               threshold=args.threshold, progress=Progress("preload sweep"))
+    write_json(out / "preload.json", {"experiment": "preload", "fmu": str(args.fmu), **result})
+    preload_plot(result, out / "preload.png")
+    found = result["smallest_sufficient_preload_N"]
+    print(f"load {args.steady_load:g} +- {args.disturbance:g} N.m: smallest sufficient preload "
+          f"{'none in the sweep' if found is None else f'{found:g} N'} (analytic {result['analytic_preload_N']:.0f} N) "
+          f"({out / 'preload.json'})")
+    return 0
+
+
+def cmd_compare(args) -> int:
+    from harness.experiments.matrix import FULL, SHORT, compare, format_matrix
+    from harness.experiments.plots import matrix_plot
+
+    out = out_dir(args, "compare")
+    scope = SHORT if args.short else FULL
+    rows = compare(args.fmu, args.drives, args.loops, scope, jobs=args.jobs, progress=Progress("compare"))
+    write_json(out / "compare.json", {"experiment": "compare", "fmu": str(args.fmu), "unit": "arcsec", "scope": vars(scope),
+                                       "rows": rows})
+    (out / "compare.md").write_text(format_matrix(rows, markdown=True) + "\n")
+    matrix_plot(rows, out / "compare.png")
+    print(format_matrix(rows))
+    print(f"({out / 'compare.json'})")
+    return 0 if all(r["status"] == "ok" for r in rows) else 1
+
+
+def cmd_paper(args) -> int:
+    from harness.paper.report import FULL, REDUCED, run
+
+    out = out_dir(args, "paper")
+    summary = run(out, REDUCED if args.reduced else FULL, log=lambda m: print(m, file=sys.stderr))
+    print((out / "paper.md").read_text())
+    print(f"{len(summary['figures'])} figures, {summary['runtime_s']:.0f} s ({out / 'paper.json'})")
+    return 0
+
+
+def backend_of(args):
+    from harness.cosim.backends import DaskBackend, LocalBackend
+
+    if getattr(args, "scheduler", None):
+        return DaskBackend(args.scheduler)
+    return LocalBackend(args.jobs)
+
+
+def cmd_sweep(args) -> int:
+    from harness.campaigns.cases import load_cases
+    from harness.campaigns.runner import run_sweep
+
+    cases = load_cases(args.cases)
+    out = out_dir(args, "sweep")
+    backend = backend_of(args)
+    progress = Progress("sweep")
+    try:
+        table = run_sweep(cases, args.fmu, backend, out=out, resume=args.resume, progress=progress)
+    finally:
+        getattr(backend, "close", lambda: None)()
+    failed = table[table["status"] != "ok"]
+    print(f"{len(table)} cases on {backend.name}: {len(table) - len(failed)} ok, {len(failed)} failed; "
+          f"{table['runtime_s'].sum():.0f} s of case time ({out / 'sweep.csv'})")
+    for _, row in failed.iterrows():
+        print(f"  {row['case']}: {row['status']}")
+    return 0 if failed.empty else 1
+
+
+def cmd_tune(args) -> int:
+    from harness.campaigns.tables import limit_cycle_rows, tuning_header, tuning_rows
+    from harness.campaigns.tuning import cost_weights, limit_cycle_map, refine_grid, refine_optimize
+    from harness.experiments.plots import limit_cycle_heatmap
+
+    out = out_dir(args, "tune")
+    params = dict(args.param or {})
+    options = {"n_targets": args.iso_targets, "runs": args.iso_runs}
+    backend = backend_of(args)
+    summary = {"loop": args.loop, "method": args.method, "params": params, "cost_weights": cost_weights(),
+               "tuning_options": options, "drives": {}}
+    maps = []
+    lines = tuning_header()
+    try:
+        for drive in args.drives:
+            if args.method == "grid":
+                r = refine_grid(drive, args.loop, args.fmu, args.scales, args.ki_scales, backend,
+                                controller=args.controller, params=params, options=options, out=out / drive / "refine",
+                                resume=args.resume, progress=Progress(f"tune {drive}"))
+            else:
+                r = refine_optimize(drive, args.loop, args.fmu, args.max_runs, controller=args.controller,
+                                    params=params, options=options, progress=Progress(f"tune {drive}"))
+                r["table"].to_csv(out / f"{drive}-nelder-mead.csv", index=False)
+            entry = {"design": r["design"], "runs": r["runs"], "best": r["best"], "at_design": r["at_design"],
+                     "best_ignoring_margins": r.get("best_ignoring_margins"),
+                     "rejected_by_margins": r.get("rejected_by_margins", 0)}
+            lines += tuning_rows(drive, r)
+            if args.map:
+                m = limit_cycle_map(drive, args.loop, args.fmu, args.map_kp, args.map_ki, backend,
+                                    controller=args.controller, params=params, out=out / drive / "map",
+                                    resume=args.resume, progress=Progress(f"map {drive}"))
+                maps.append(m)
+                entry["map"] = m["summary"]
+            summary["drives"][drive] = entry
+    finally:
+        getattr(backend, "close", lambda: None)()
+    if maps:
+        limit_cycle_heatmap(maps, out / "limit_cycles.png")
+        lines += [""] + limit_cycle_rows(maps)
+    write_json(out / "tune.json", summary)
+    (out / "tune.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    print(f"({out / 'tune.json'})")
+    return 0

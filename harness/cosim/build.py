@@ -1,0 +1,293 @@
+"""Build ``DoubleWormDrive.fmu``, ``PositionController.fmu`` and ``RotaryTableLoop.ssp`` from the installed package.
+
+Every FMU runs the code shipped inside it, whatever the host process has
+imported: pythonfmu imports a slave's resources by plain module name into
+the host's interpreter, so the build ships the physics package under a name
+unique to its content, ``double_worm_drive_<tag>``, and the slave script as
+``<ModelName>_<tag>.py`` (:func:`shipped_names`; the tag is a SHA-256 prefix
+of every shipped source file).  A host that has imported
+``double_worm_drive`` itself, or loads two FMUs built from different
+sources, keeps them apart; two FMUs built from the same sources share
+identical modules.
+
+pythonfmu 0.7 writes no units, no min/max and no ``<InitialUnknowns>``; the
+build patches the modelDescription inside the archive so that every Real
+has a unit (with ``<UnitDefinitions>``), parameters carry their valid range,
+``<ModelStructure>`` lists the initial unknowns, and a ``documentation/``
+folder is inside the FMU.  ``fmpy.validation.validate_fmu`` must then report
+no problems (the FMU tests check it).
+
+``PositionController.fmu`` is the harness's discrete controller and torque
+law in standard-library Python (``fmu_src/double_worm_drive/controller.py``).
+``RotaryTableLoop.ssp`` wires it to the plant (SSP 1.0: an SSD plus both FMUs
+in ``resources/``), with the gains of the python-control design for the
+double drive in the semi-closed loop and a built-in sine reference
+(:data:`LOOP_DRIVE`, :data:`LOOP_REFERENCE`).
+
+Usage: ``python -m harness build [--out DIR]`` (or ``python -m harness build`` in a checkout).
+"""
+from __future__ import annotations
+
+import hashlib
+import html
+import re
+import shutil
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+from xml.dom.minidom import parseString
+from xml.etree import ElementTree as ET
+
+import double_worm_drive
+from double_worm_drive.parameters import PARAMETERS
+from double_worm_drive.signals import CALCULATED, INPUTS, OUTPUTS
+
+#: The installed physics package, the source of every FMU.
+PHYSICS_PACKAGE = Path(double_worm_drive.__file__).resolve().parent
+#: The FMU slave scripts, shipped with the package as data.
+SLAVES = PHYSICS_PACKAGE / "slaves"
+#: Default output folder, relative to the working directory.
+DEFAULT_OUT = Path("dist")
+
+#: SI base-unit exponents of every unit the FMUs use (FMI 2.0 section 2.2.2).
+UNITS = {
+    "1": {},
+    "s": {"s": 1},
+    "m": {"m": 1},
+    "kg": {"kg": 1},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "m/s": {"m": 1, "s": -1},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "N/m": {"kg": 1, "s": -2},
+    "N.s/m": {"kg": 1, "s": -1},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
+    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+    "kg.m2": {"kg": 1, "m": 2},
+    "J": {"kg": 1, "m": 2, "s": -2},
+    "1/s": {"s": -1},
+    "Hz": {"s": -1},
+    "N.m/(rad.s)": {"kg": 1, "m": 2, "s": -3, "rad": -1},
+}
+
+#: The SSP's closed loop: drive and loop of harness.servo.drives, built-in reference, stop time [s].
+LOOP_DRIVE = ("double", "semi")
+LOOP_REFERENCE = {"source": 1, "amplitude": 0.00872664625997165, "frequency": 0.5, "startTime": 0.0}  # 0.5 deg
+LOOP_STOP = 1.0
+
+
+def _variable_meta() -> dict[str, dict]:
+    """Unit, min and max of every variable of the plant FMU, by name."""
+    meta: dict[str, dict] = {}
+    for spec in PARAMETERS:
+        entry: dict = {"unit": spec.unit or "1"}
+        if spec.kind in ("Real", "Integer"):
+            lo = min(spec.choices) if spec.choices else spec.low
+            hi = max(spec.choices) if spec.choices else spec.high
+            if lo is not None:
+                entry["min"] = lo
+            if hi is not None:
+                entry["max"] = hi
+        meta[spec.name] = entry
+    for sig in INPUTS + OUTPUTS + CALCULATED:
+        entry = {"unit": sig.unit or "1"}
+        if sig.name.endswith(".contact"):
+            entry.update(min=-1, max=1)
+        meta[sig.name] = entry
+    return meta
+
+
+def patch_model_description(xml_bytes: bytes, meta: dict[str, dict], feedthrough: bool = True) -> bytes:
+    """Add units, ranges and InitialUnknowns to a pythonfmu modelDescription.
+
+    ``feedthrough=False`` declares that no output depends on an input
+    (``dependencies=""`` on every output), true of a sampled controller that
+    publishes at the end of its step.
+    """
+    root = ET.fromstring(xml_bytes)
+    used_units = set()
+    variables = root.find("ModelVariables")
+    initial_unknowns = []
+    for index, sv in enumerate(variables.findall("ScalarVariable"), start=1):
+        name = sv.get("name")
+        info = meta.get(name, {})
+        type_node = sv[0]
+        if type_node.tag == "Real":
+            unit = info.get("unit")
+            if unit is None:
+                raise KeyError(f"no unit declared for Real variable {name}")
+            type_node.set("unit", unit)
+            used_units.add(unit)
+        if type_node.tag in ("Real", "Integer"):
+            fmt = (lambda v: f"{v:.16g}") if type_node.tag == "Real" else (lambda v: str(int(v)))
+            for key in ("min", "max"):
+                if key in info:
+                    type_node.set(key, fmt(info[key]))
+        causality = sv.get("causality")
+        if causality == "calculatedParameter" or (causality == "output" and sv.get("initial") != "exact"):
+            initial_unknowns.append(index)
+
+    unit_defs = ET.Element("UnitDefinitions")
+    for unit in sorted(used_units):
+        u = ET.SubElement(unit_defs, "Unit", name=unit)
+        ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in UNITS[unit].items()})
+    cosim = root.find("CoSimulation")
+    root.insert(list(root).index(cosim) + 1, unit_defs)
+
+    structure = root.find("ModelStructure")
+    if not feedthrough:
+        for unknown in structure.find("Outputs"):
+            unknown.set("dependencies", "")
+    for old in structure.findall("InitialUnknowns"):
+        structure.remove(old)
+    if initial_unknowns:
+        node = ET.SubElement(structure, "InitialUnknowns")
+        for index in initial_unknowns:
+            ET.SubElement(node, "Unknown", index=str(index))
+    return parseString(ET.tostring(root, encoding="UTF-8")).toprettyxml(encoding="UTF-8")
+
+
+def _documentation_folder(target: Path) -> Path:
+    """Write documentation/index.html: what the FMU is and its variables table (every link resolves inside)."""
+    target.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for spec in PARAMETERS:
+        rows.append(f"<tr><td>{spec.name}</td><td>parameter</td><td>{spec.unit or '1'}</td>"
+                    f"<td>{html.escape(repr(spec.default))}</td><td>{html.escape(spec.range_text())}</td>"
+                    f"<td>{html.escape(spec.description)}</td></tr>")
+    for group, sigs in (("input", INPUTS), ("output", OUTPUTS), ("calculatedParameter", CALCULATED)):
+        for sig in sigs:
+            rows.append(f"<tr><td>{sig.name}</td><td>{group}</td><td>{sig.unit or '1'}</td><td></td><td></td>"
+                        f"<td>{html.escape(sig.description)}</td></tr>")
+    page = ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>DoubleWormDrive</title></head><body>"
+            "<h1>DoubleWormDrive FMU</h1><p>Double worm-gear anti-backlash rotary-table drive, FMI 2.0 "
+            "co-simulation: two worm chains preloaded onto opposite flanks of one table gear, as a lumped "
+            "torsional model with mesh stiffness variation, static transmission error, backlash, worm "
+            "friction and preload. SI units throughout. The equations, presets and deviations from the "
+            "paper are in the project's docs/model.md, and how to run the FMU in other tools in "
+            "docs/using-the-fmu.md. This FMU needs a CPython 3 interpreter in the host process "
+            "(pythonfmu).</p><table border='1'><tr><th>name</th><th>causality</th><th>unit</th>"
+            "<th>default</th><th>range</th><th>meaning</th></tr>" + "".join(rows) + "</table></body></html>")
+    (target / "index.html").write_text(page, encoding="utf-8")
+    return target
+
+
+def _shipped_files(package: Path) -> list[Path]:
+    """The physics package's files that go into an FMU (relative paths): its modules, no slaves or caches."""
+    return sorted(p.relative_to(package) for p in package.rglob("*")
+                  if p.is_file() and "__pycache__" not in p.parts and p.parts[len(package.parts)] != "slaves"
+                  and p.suffix in (".py", ".c", ".h"))
+
+
+def shipped_names(package: Path, slave: Path) -> tuple[str, str]:
+    """Package and slave module names unique to the shipped sources: ``double_worm_drive_<tag>``, ``<slave>_<tag>``."""
+    digest = hashlib.sha256()
+    for rel in _shipped_files(package):
+        digest.update(str(rel).encode() + b"\0" + (package / rel).read_bytes() + b"\0")
+    digest.update(slave.read_bytes())
+    tag = digest.hexdigest()[:12]
+    return f"{package.name}_{tag}", f"{slave.stem}_{tag}"
+
+
+def _build_pythonfmu(slave: Path, out: Path, package: Path, documentation: Path | None = None, **options) -> Path:
+    """Build a pythonfmu FMU from ``slave``, shipping ``package`` under its unique name; returns the raw FMU."""
+    from pythonfmu.builder import FmuBuilder
+
+    package_name, module_name = shipped_names(package, slave)
+    staging = out / "staging"
+    staging.mkdir()
+    shipped = staging / package_name
+    for rel in _shipped_files(package):
+        (shipped / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(package / rel, shipped / rel)
+    script = staging / f"{module_name}.py"
+    text = re.sub(rf"(?m)^(\s*)(from|import) {re.escape(package.name)}\b", rf"\1\2 {package_name}",
+                  slave.read_text())
+    script.write_text(text)
+    try:
+        return FmuBuilder.build_FMU(script, dest=out, project_files=[shipped], documentation_folder=documentation,
+                                    needsExecutionTool=False, **options)
+    finally:
+        # pythonfmu imports the slave to read its variables: drop those modules from this process, so
+        # that loading the FMU here later imports the copies inside the FMU
+        for name in [m for m in sys.modules if m in (module_name, package_name) or m.startswith(package_name + ".")]:
+            del sys.modules[name]
+        while str(staging) in sys.path:
+            sys.path.remove(str(staging))
+
+
+def build_plant(out_dir: Path, package: Path = PHYSICS_PACKAGE) -> Path:
+    """Build and patch ``DoubleWormDrive.fmu`` in ``out_dir`` from the physics ``package``; return its path."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="dwd_build_") as tmp:
+        doc = _documentation_folder(Path(tmp) / "documentation")
+        raw = _build_pythonfmu(Path(package) / "slaves" / "DoubleWormDrive.py", Path(tmp), Path(package), doc,
+                               canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        return _patched_copy(raw, out_dir / "DoubleWormDrive.fmu", _variable_meta())
+
+
+def _patched_copy(raw: Path, target: Path, meta: dict, feedthrough: bool = True) -> Path:
+    """Copy the pythonfmu archive ``raw`` to ``target`` with its modelDescription patched."""
+    with zipfile.ZipFile(raw) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                data = patch_model_description(data, meta, feedthrough)
+            dst.writestr(item.filename, data)
+    return target
+
+
+def _controller_meta() -> dict[str, dict]:
+    from double_worm_drive.controller_interface import INPUTS as C_IN, OUTPUTS as C_OUT, PARAMETERS as C_PAR
+
+    meta: dict[str, dict] = {}
+    for name, kind, unit, _default, (lo, hi), _desc in C_PAR:
+        entry: dict = {"unit": unit}
+        if lo is not None:
+            entry["min"] = lo
+        if hi is not None:
+            entry["max"] = hi
+        meta[name] = entry
+    for name, unit, _desc in C_IN + C_OUT:
+        meta[name] = {"unit": unit}
+    return meta
+
+
+def build_controller(out_dir: Path, package: Path = PHYSICS_PACKAGE) -> Path:
+    """Build and patch ``PositionController.fmu`` in ``out_dir``; return its path."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="pc_build_") as tmp:
+        raw = _build_pythonfmu(Path(package) / "slaves" / "PositionController.py", Path(tmp), Path(package))
+        return _patched_copy(raw, out_dir / "PositionController.fmu", _controller_meta(), feedthrough=False)
+
+
+def loop_configuration():
+    """The harness loop configuration the SSP reproduces (python-control design of LOOP_DRIVE)."""
+    from harness.servo.drives import make_config
+
+    return make_config(*LOOP_DRIVE)
+
+
+def build_ssp(out_dir: Path, plant: Path, controller: Path) -> Path:
+    """Write ``RotaryTableLoop.ssp``: SystemStructure.ssd and both FMUs under resources/."""
+    from harness.cosim.controller_fmu import parameters, system_structure
+
+    config = loop_configuration()
+    ssd = system_structure(config.plant, parameters(config, LOOP_REFERENCE), LOOP_STOP)
+    target = Path(out_dir) / "RotaryTableLoop.ssp"
+    with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("SystemStructure.ssd", ssd)
+        z.write(plant, "resources/DoubleWormDrive.fmu")
+        z.write(controller, "resources/PositionController.fmu")
+    return target
+
+
+def build_all(out_dir: Path = DEFAULT_OUT) -> list[Path]:
+    """Plant FMU, controller FMU and the SSP of the closed loop, in ``out_dir``."""
+    plant = build_plant(out_dir)
+    controller = build_controller(out_dir)
+    return [plant, controller, build_ssp(out_dir, plant, controller)]

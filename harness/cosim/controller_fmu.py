@@ -1,0 +1,115 @@
+"""PositionController.fmu parameters from a harness loop configuration, and the SSP that wires the loop.
+
+:func:`parameters` maps a :class:`harness.servo.loop.LoopConfig` (gains from the
+python-control design, torque law, encoders, limits) onto the controller
+FMU's parameters, so the FMU runs the same controller as the harness.
+:func:`system_structure` writes the SSD of ``RotaryTableLoop.ssp``: the plant
+and controller FMUs, their connections and one parameter set
+(``initialValues``) holding the plant parameters and the controller
+parameters.
+"""
+from __future__ import annotations
+
+from xml.sax.saxutils import quoteattr
+
+from harness.servo.laws import DirectionSplit, ElectricalBias, SingleMotor, SynchronizedPair
+from harness.servo.loop import LoopConfig
+
+#: Controller output -> plant input, and plant output -> controller input.
+CONNECTIONS = (
+    ("controller", "motorA.torque", "plant", "motorA.torque"),
+    ("controller", "motorB.torque", "plant", "motorB.torque"),
+    ("plant", "motorA.angle", "controller", "motorA.angle"),
+    ("plant", "motorB.angle", "controller", "motorB.angle"),
+    ("plant", "table.angle", "controller", "table.angle"),
+)
+
+
+def parameters(config: LoopConfig, reference: dict | None = None) -> dict:
+    """Controller FMU parameters [SI] for ``config``; ``reference`` adds reference.* parameters."""
+    p = {"controller.sampleTime": config.step, "controller.torqueLimit": config.torque_limit,
+         "controller.antiwindup": 0 if config.antiwindup == "clamping" else 1,
+         "feedback.loop": 0 if config.loop == "semi" else 1, "feedback.motors": config.motors,
+         "drive.totalRatio": config.total_ratio, "encoder.motorCounts": config.motor_counts,
+         "encoder.tableCounts": config.table_counts, "law.fadeSpeed": config.ff_fade_speed}
+    if config.cascade is not None:
+        p.update({"controller.kind": 1, "cascade.kv": config.cascade.kv, "cascade.kpv": config.cascade.kp_v,
+                  "cascade.kiv": config.cascade.ki_v})
+    else:
+        g = config.gains
+        p.update({"controller.kind": 0, "pid.kp": g.kp, "pid.ki": g.ki, "pid.kd": g.kd, "pid.tf": g.tf,
+                  "pid.kff": config.k_ff})
+    law = config.law
+    if isinstance(law, SingleMotor):
+        p["law.kind"] = 0
+    elif isinstance(law, DirectionSplit):
+        p.update({"law.kind": 1, "law.holdTorque": law.hold_torque, "law.dragTorque": law.drag_torque})
+    elif isinstance(law, ElectricalBias):
+        p.update({"law.kind": 2, "law.biasTorque": law.bias_torque, "law.fadeTorque": law.fade_torque or 0.0})
+    elif isinstance(law, SynchronizedPair):
+        if law.offset != 0.0 or law.torque_limit != config.torque_limit:
+            raise ValueError("the controller FMU's synchronised pair has offset 0 and the loop's torque limit")
+        g = law.gains
+        p.update({"law.kind": 3, "law.holdTorque": law.hold_torque, "law.dragTorque": law.drag_torque,
+                  "sync.kp": g.kp, "sync.ki": g.ki, "sync.kd": g.kd, "sync.tf": g.tf})
+    else:
+        raise ValueError(f"no controller-FMU equivalent of torque law {law!r}")
+    if reference:
+        p.update({f"reference.{k}": v for k, v in reference.items()})
+    return p
+
+
+def _value(v) -> str:
+    if isinstance(v, bool):
+        return f"<ssv:Boolean value={quoteattr(str(v).lower())}/>"
+    if isinstance(v, int):
+        return f"<ssv:Integer value={quoteattr(str(v))}/>"
+    if isinstance(v, str):
+        return f"<ssv:String value={quoteattr(v)}/>"
+    return f"<ssv:Real value={quoteattr(repr(float(v)))}/>"
+
+
+def system_structure(plant_params: dict, controller_params: dict, stop_time: float,
+                     name: str = "RotaryTableLoop") -> str:
+    """SSD XML (SSP 1.0) of the closed loop with one parameter set named ``initialValues``."""
+    def component(inst, fmu, connectors, params):
+        conns = "".join(f'\n          <ssd:Connector name={quoteattr(c)} kind={quoteattr(k)}><ssc:Real/></ssd:Connector>'
+                        for c, k in connectors)
+        pars = "".join(f"\n                  <ssv:Parameter name={quoteattr(n)}>{_value(v)}</ssv:Parameter>"
+                       for n, v in params.items())
+        return f'''
+      <ssd:Component name="{inst}" type="application/x-fmu-sharedlibrary" source="resources/{fmu}">
+        <ssd:Connectors>{conns}
+        </ssd:Connectors>
+        <ssd:ParameterBindings>
+          <ssd:ParameterBinding>
+            <ssd:ParameterValues>
+              <ssv:ParameterSet version="1.0" name="initialValues">
+                <ssv:Parameters>{pars}
+                </ssv:Parameters>
+              </ssv:ParameterSet>
+            </ssd:ParameterValues>
+          </ssd:ParameterBinding>
+        </ssd:ParameterBindings>
+      </ssd:Component>'''
+
+    plant_conns = [(c[3], "input") for c in CONNECTIONS if c[2] == "plant"] + \
+                  [(c[1], "output") for c in CONNECTIONS if c[0] == "plant"]
+    ctrl_conns = [(c[3], "input") for c in CONNECTIONS if c[2] == "controller"] + \
+                 [(c[1], "output") for c in CONNECTIONS if c[0] == "controller"]
+    connections = "".join(
+        f'\n      <ssd:Connection startElement="{a}" startConnector="{b}" endElement="{c}" endConnector="{d}"/>'
+        for a, b, c, d in CONNECTIONS)
+    return f'''<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+    xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="{name}">
+  <ssd:System name="{name}">
+    <ssd:Elements>{component("plant", "DoubleWormDrive.fmu", plant_conns, plant_params)}{component("controller", "PositionController.fmu", ctrl_conns, controller_params)}
+    </ssd:Elements>
+    <ssd:Connections>{connections}
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="{stop_time!r}"/>
+</ssd:SystemStructureDescription>
+'''

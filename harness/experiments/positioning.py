@@ -1,0 +1,108 @@
+"""Experiments on the closed loop: lost motion and the ISO 230-2 bidirectional test.
+
+Every experiment returns a dict of metrics and raw data (angles in arcsec at
+the table, measured by the table angle, i.e. ground truth).  Positions are
+approached in two stages: a fast move to ``approach`` short of the target
+(beyond it on the far side for a negative approach), then a slow final move
+whose deceleration (``SLOW`` a_max x table inertia = 0.9 N.m) stays below the
+table's friction torque, so the table comes to rest on the flank that drove
+it; then a hold, at whose end the position is read (mean of the last 20 ms).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from harness.metrics.iso230 import evaluate
+from harness.progress import ProgressCallback
+from harness.servo.loop import LoopConfig, run_loop
+from harness.servo.references import sequence
+from harness.units import ARCSEC_PER_RAD
+
+FAST = (3.0, 10.0)      # rad/s, rad/s^2: rapid traverse of a rotary table (29 r/min)
+SLOW = (8e-3, 0.02)     # final approach: worm sliding 0.055 m/s (5.5 x Stribeck), table 8 x Stribeck
+APPROACH = 3e-3         # rad (206 arcsec): reaches the slow speed and takes up any gap and wind-up
+HOLD = 0.3              # s
+READ_WINDOW = 0.02      # s
+
+
+def _positioning(target: float, side: int, approach: float, hold: float) -> list[tuple]:
+    """Moves that approach ``target`` from below (side -1, moving up) or above (side +1, moving down)."""
+    return [(target + side * approach, 0.0, *FAST), (target, hold, *SLOW)]
+
+
+def _read(record: np.ndarray, times: list[float], window: float = READ_WINDOW) -> np.ndarray:
+    t = record["time"]
+    out = []
+    for tr in times:
+        sel = (t > tr - window - 1e-9) & (t <= tr + 1e-9)
+        out.append(record["table.angle"][sel].mean())
+    return np.array(out)
+
+
+def lost_motion(master, config: LoopConfig, positions, repeats: int = 3, approach: float = APPROACH,
+                hold: float = HOLD, progress: ProgressCallback | None = None) -> tuple[dict, np.ndarray]:
+    """Approach each position from each side ``repeats`` times; lost motion in arcsec.
+
+    Lost motion at a position is the mean offset (table angle minus target)
+    after approaches from the + side (coming down) minus the mean after
+    approaches from the - side (coming up); the experiment's value is the mean
+    over positions.  A drive whose table lags the motor has a positive lost motion.
+    """
+    moves, labels = [(positions[0] - approach, 0.0, *FAST)], []  # from the table's rest at 0
+    for p in positions:
+        for r in range(repeats):
+            for side in (-1, 1):
+                moves += _positioning(p, side, approach, hold)
+                labels.append((p, r, side))
+    ref, reads = sequence(moves, 0.0, *FAST)
+    stop = math.ceil(reads[-1] / config.step) * config.step
+    record = run_loop(master, config, ref, round(stop, 9), progress=progress)
+    read = _read(record, reads[2::2])
+    offsets = {"+": [[] for _ in positions], "-": [[] for _ in positions]}
+    for (p, r, side), angle in zip(labels, read):
+        i = list(positions).index(p)
+        offsets["+" if side > 0 else "-"][i].append((angle - p) * ARCSEC_PER_RAD)
+    per_pos = [float(np.mean(offsets["+"][i]) - np.mean(offsets["-"][i])) for i in range(len(positions))]
+    return {"positions_deg": [math.degrees(p) for p in positions], "repeats": repeats,
+            "offsets_plus_side_arcsec": offsets["+"], "offsets_minus_side_arcsec": offsets["-"],
+            "lost_motion_per_position_arcsec": per_pos, "lost_motion_arcsec": float(np.mean(per_pos))}, record
+
+
+def iso230_test(master, config: LoopConfig, targets, runs: int = 5, overrun: float = math.radians(3.0),
+                approach: float = APPROACH, hold: float = HOLD,
+                progress: ProgressCallback | None = None) -> tuple[dict, np.ndarray]:
+    """ISO 230-2 linear test cycle: ``runs`` up-and-down passes over ``targets`` [rad] with overrun.
+
+    Up passes approach every target from below in increasing order, overrun
+    past the last one, then the down pass approaches them from above in
+    decreasing order and overruns below the first.  Returns the evaluation of
+    :func:`harness.metrics.iso230.evaluate` (arcsec) with the raw deviations, and the
+    co-simulation record.
+    """
+    targets = np.sort(np.asarray(targets, dtype=float))
+    start = targets[0] - overrun
+    moves, index = [(start, 0.0, *FAST)], []  # from the table's rest at 0 to the start of the cycle
+    for j in range(runs):
+        for i, p in enumerate(targets):
+            moves += _positioning(p, -1, approach, hold)
+            index.append(("up", i, j))
+        moves.append((targets[-1] + overrun, 0.0, *FAST))
+        for i in range(len(targets) - 1, -1, -1):
+            moves += _positioning(targets[i], 1, approach, hold)
+            index.append(("down", i, j))
+        moves.append((start, 0.0, *FAST))
+    ref, reads = sequence(moves, 0.0, *FAST)
+    read_times = [reads[k] for k, mv in enumerate(moves) if mv[1] > 0]
+    stop = math.ceil(reads[-1] / config.step) * config.step
+    record = run_loop(master, config, ref, round(stop, 9), progress=progress)
+    read = _read(record, read_times)
+    dev = {"up": np.zeros((len(targets), runs)), "down": np.zeros((len(targets), runs))}
+    for (direction, i, j), angle in zip(index, read):
+        dev[direction][i, j] = (angle - targets[i]) * ARCSEC_PER_RAD
+    metrics = evaluate(dev["up"], dev["down"])
+    result = {"targets_deg": np.degrees(targets).tolist(), "runs": runs,
+              "deviations_up_arcsec": dev["up"].tolist(), "deviations_down_arcsec": dev["down"].tolist()}
+    result.update({k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in metrics.items()})
+    return result, record

@@ -1,0 +1,96 @@
+"""Closed position loop around the plant FMU: reference, encoder, PID, torque distribution.
+
+``run_loop`` drives a :class:`harness.cosim.master.Master` with a callback that, at
+every communication point t_k = k h, reads the plant outputs, forms the
+measured table angle (semi- or fully closed loop, quantised encoders), steps
+the controller and maps its output through the torque-distribution law.  The
+controller is a position PID (``LoopConfig.gains``) or, when
+``LoopConfig.cascade`` is given, a P position loop around a PI velocity loop
+on motor A's encoder (:class:`harness.servo.controllers.CascadeController`).  The
+returned record is the master's structured array with ``reference``,
+``measured``, ``u`` and ``load`` columns added.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from double_worm_drive.controller import direction_of
+from numpy.lib import recfunctions as rfn
+
+from harness.servo.controllers import CascadeController, CascadeGains, DiscretePID, PIDGains
+from harness.servo.encoders import MOTOR_COUNTS, TABLE_COUNTS, feedback_angle, motor_angle
+from harness.servo.references import Reference
+
+
+
+@dataclass
+class LoopConfig:
+    """A closed-loop configuration: gains, feedback, limits and torque law."""
+
+    gains: PIDGains
+    law: Callable
+    loop: str = "full"
+    total_ratio: float = 240.0
+    torque_limit: float = 20.0
+    antiwindup: str = "clamping"
+    k_ff: float = 0.0
+    motor_counts: int = MOTOR_COUNTS
+    table_counts: int = TABLE_COUNTS
+    step: float = 1e-3
+    plant: dict = field(default_factory=dict)
+    #: speed [rad/s] below which the direction signal passed to the law fades linearly to 0
+    #: (0: a pure sign); it scales direction-dependent friction feed-forward near a stop
+    ff_fade_speed: float = 0.0
+    #: P-PI cascade (position loop on the ``loop`` encoder, velocity loop on motor A); replaces ``gains``
+    cascade: CascadeGains | None = None
+    #: motor encoders of the semi-closed loop and the velocity loop: 1 (motor A) or 2 (mean of A and B)
+    motors: int = 1
+    #: samples of computation delay: 0 applies the torques computed at t_k over [t_k, t_k+1);
+    #: 1 applies them one step later (a controller that publishes at the end of its step, like
+    #: PositionController.fmu); the torques before the first computed ones are 0
+    delay: int = 0
+
+    def controller(self):
+        """A fresh controller for this configuration (PID or cascade)."""
+        if self.cascade is not None:
+            return CascadeController(self.cascade, self.step, u_max=self.torque_limit, antiwindup=self.antiwindup)
+        return DiscretePID(self.gains, self.step, u_max=self.torque_limit, antiwindup=self.antiwindup,
+                           k_ff=self.k_ff)
+
+
+def run_loop(master, config: LoopConfig, reference: Reference, stop_time: float,
+             load: Callable[[float], float] | None = None, progress=None) -> np.ndarray:
+    """Co-simulate the loop; return the record (time, inputs, outputs, reference, measured, u, load)."""
+    controller = config.controller()
+    if hasattr(config.law, "reset"):
+        config.law.reset()
+    if config.delay not in (0, 1):
+        raise ValueError(f"delay must be 0 or 1 samples, not {config.delay!r}")
+    extra = {"reference": [], "measured": [], "u": [], "load": []}
+    last_motor = []
+    pending = [(0.0, 0.0)]
+
+    def inputs(t, y):
+        ref, v_ref = reference(t)
+        meas = feedback_angle(y, config.loop, config.total_ratio, config.motor_counts, config.table_counts,
+                              config.motors)
+        if config.cascade is not None:
+            motor = motor_angle(y, config.total_ratio, config.motor_counts, config.motors)
+            speed = (motor - last_motor[0]) / config.step if last_motor else 0.0
+            last_motor[:] = [motor]
+            u = controller.step(ref - meas, v_ref, speed)
+        else:
+            u = controller.step(ref - meas, v_ref)
+        direction = direction_of(v_ref, config.ff_fade_speed)
+        ta, tb = config.law(u, direction, y)
+        if config.delay:
+            (ta, tb), pending[0] = pending[0], (ta, tb)
+        tl = load(t) if load is not None else 0.0
+        for key, val in (("reference", ref), ("measured", meas), ("u", u), ("load", tl)):
+            extra[key].append(val)
+        return {"motorA.torque": ta, "motorB.torque": tb, "table.loadTorque": tl}
+
+    data = master.run(stop_time, config.step, inputs, parameters=config.plant, progress=progress)
+    return rfn.append_fields(data, list(extra), [np.array(v) for v in extra.values()], usemask=False)

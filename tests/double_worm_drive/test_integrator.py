@@ -1,0 +1,68 @@
+"""Fixed-step integration: step rule, communication-step independence, divergence and bad input."""
+import math
+
+import pytest
+
+from double_worm_drive.integrator import STEP_RULE_BASE, STEP_RULE_FACTOR, DivergenceError
+from double_worm_drive.model import DriveModel
+
+
+def test_step_rule_divides_one_millisecond_and_respects_the_accuracy_bound():
+    for preset in ("paper", "iso6336"):
+        for mode in (0, 1):
+            model = DriveModel({"preset": preset, "drive.mode": mode})
+            assert model.h * model.omega_max <= STEP_RULE_FACTOR * (1 + 1e-12)
+            n = STEP_RULE_BASE / model.h
+            assert abs(n - round(n)) < 1e-9
+            # not needlessly small: one more sub-step per millisecond would break the bound
+            assert STEP_RULE_BASE / (round(n) - 1) * model.omega_max > STEP_RULE_FACTOR
+
+
+def test_user_step_overrides_the_rule():
+    assert DriveModel({"solver.internalStep": 2e-6}).h == 2e-6
+
+
+@pytest.mark.parametrize("mode", [0, 1])
+def test_results_do_not_depend_on_the_communication_step(mode):
+    """Same internal step, inputs held constant: bit-identical states for 0.1, 1 and 5 ms."""
+    states = []
+    for comm in (1e-4, 1e-3, 5e-3):
+        model = DriveModel({"drive.mode": mode, "solver.internalStep": 1e-5})
+        model.set_inputs(0.5, -0.3, -20.0)
+        for _ in range(int(round(0.02 / comm))):
+            model.advance(comm)
+        states.append(model.get_state())
+    assert states[0] == states[1] == states[2]
+
+
+def test_a_step_that_is_not_a_multiple_is_split_evenly():
+    model = DriveModel({"solver.internalStep": 1e-5})
+    n, h = model.substeps(1.234e-4)
+    assert n == 13 and math.isclose(n * h, 1.234e-4, rel_tol=1e-15)
+    n, h = model.substeps(10.0)  # a very large step is subdivided, not refused
+    assert n == 1_000_000 and h == 1e-5
+
+
+@pytest.mark.parametrize("step", [0.0, -1e-3, float("nan"), float("inf")])
+def test_non_positive_or_non_finite_communication_step_is_an_error(step):
+    with pytest.raises(ValueError, match="step"):
+        DriveModel().advance(step)
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), -float("inf")])
+def test_non_finite_input_is_an_error(value):
+    model = DriveModel()
+    with pytest.raises(ValueError, match="table.loadTorque"):
+        model.set_inputs(0.0, 0.0, value)
+
+
+def test_divergence_is_detected_and_the_state_restored():
+    model = DriveModel({"solver.internalStep": 10 * 2.8 / DriveModel().omega_max})
+    model.set_inputs(1.0, 0.0, 0.0)
+    before = model.get_state()
+    with pytest.raises(DivergenceError, match="internal step"):
+        for _ in range(100):
+            before = model.get_state()
+            model.advance(1e-3)
+    assert model.get_state() == before
+    assert all(math.isfinite(v) for v in model.outputs().values())

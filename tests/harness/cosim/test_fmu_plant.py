@@ -1,0 +1,147 @@
+"""The built FMU: validation, default simulation, equality with the pure model, error statuses, state."""
+import math
+import sys
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmpy.validation import validate_fmu
+
+from harness.cosim.master import Master, SimulationError
+from double_worm_drive.signals import OUTPUTS
+from double_worm_drive.model import DriveModel
+
+from tests.harness.cosim.test_claim_fmu_isolation import shipped_modules
+
+REAL_OUTPUTS = [s.name for s in OUTPUTS]
+
+
+def test_validate_fmu_reports_no_problems(plant_fmu):
+    assert validate_fmu(str(plant_fmu)) == []
+
+
+def test_model_description_declares_units_and_initial_unknowns(plant_fmu):
+    from fmpy import read_model_description
+    md = read_model_description(str(plant_fmu))
+    reals = [v for v in md.modelVariables if v.type == "Real"]
+    assert reals and all(v.unit for v in reals)
+    assert {u.name for u in md.unitDefinitions} >= {"rad", "N.m", "N", "m"}
+    unknowns = {u.variable.name for u in md.initialUnknowns}
+    assert set(REAL_OUTPUTS) <= unknowns
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    assert not md.coSimulation.needsExecutionTool
+
+
+def test_simulate_fmu_runs_the_defaults(plant_fmu):
+    result = simulate_fmu(str(plant_fmu), stop_time=0.05, output_interval=1e-3)
+    assert len(result) == 51 and result["time"][-1] == pytest.approx(0.05)
+    for name in ("meshA.force", "meshB.force", "preload.force"):
+        assert np.all(np.isfinite(result[name]))
+    assert result["meshA.contact"][-1] == 1 and result["meshB.contact"][-1] == -1
+
+
+def _profile(t, y):
+    """A reversal with a table load step (an arbitrary but rich input history)."""
+    ta = 3.0 * math.sin(2 * math.pi * 5 * t)
+    return {"motorA.torque": max(ta, 0.0) + 0.2, "motorB.torque": min(ta, 0.0) - 0.2,
+            "table.loadTorque": -50.0 if t > 0.02 else 0.0}
+
+
+@pytest.mark.parametrize("params", [{}, {"drive.mode": 0, "mesh.backlash": 1e-5}, {"preset": "paper"}],
+                         ids=["double", "single-backlash", "paper"])
+def test_fmu_outputs_equal_the_pure_model(plant_fmu, params):
+    with Master(plant_fmu) as master:
+        fmu = master.run(0.05, 1e-3, _profile, parameters=params)
+        ran = shipped_modules(master)
+    # the FMU ran its own copy of the physics, not the model this test compares it with
+    assert ran and sys.modules["double_worm_drive.model"] not in ran
+    assert all(not m.__name__.startswith("double_worm_drive.") for m in ran)
+    model = DriveModel(params)
+    for k, t in enumerate(fmu["time"]):
+        out = model.outputs()
+        for name in REAL_OUTPUTS:
+            assert fmu[name][k] == pytest.approx(out[name], rel=1e-12, abs=1e-300), (name, t)
+        if k + 1 < len(fmu):
+            u = _profile(t, out)
+            model.set_inputs(u["motorA.torque"], u["motorB.torque"], u["table.loadTorque"])
+            model.advance(1e-3)
+
+
+def test_calculated_parameters_report_the_preset_and_step_rule(plant_fmu):
+    with Master(plant_fmu) as master:
+        master.run(0.001, 1e-3, parameters={"preset": "paper"})
+        calc = master.get(["mesh.meanStiffness", "mesh.equivalentMass", "solver.step", "worm.selfLocking",
+                           "worm.forwardEfficiency"])
+    model = DriveModel({"preset": "paper"})
+    assert calc["mesh.meanStiffness"] == model.constants.k_m and calc["solver.step"] == model.h
+    assert calc["worm.selfLocking"]
+    # inclined-plane efficiency (Shigley's Mechanical Engineering Design, worm gearing): lambda = 3 deg,
+    # mu = 0.06, alpha_n = 20 deg gives eta_WG = (cos a_n - mu tan l) / (cos a_n + mu cot l) ~ 0.45
+    assert calc["worm.forwardEfficiency"] == pytest.approx(0.45, abs=0.01)
+
+
+@pytest.mark.parametrize("name, value", [("gear.pinionInertia", -1.0), ("drive.mode", 3), ("preset", "nope"),
+                                         ("worm.leadAngle", 1.0), ("worm.frictionCoefficient", -0.1)])
+def test_bad_parameter_fails_initialization_with_a_message_naming_it(plant_fmu, name, value):
+    with Master(plant_fmu) as master:
+        with pytest.raises(SimulationError) as info:
+            master.run(0.01, 1e-3, parameters={name: value})
+        assert info.value.step is None
+        assert any(name in m and "allowed" in m for m in info.value.messages), info.value.messages
+        # the instance is still usable after reset: a good run follows
+        assert len(master.run(0.002, 1e-3)) == 3
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf")])
+def test_non_finite_input_gives_discard_with_name_and_time_and_keeps_data(plant_fmu, bad):
+    def inputs(t, y):
+        return {"motorA.torque": bad if t >= 0.005 - 1e-12 else 0.1}
+
+    with Master(plant_fmu) as master:
+        with pytest.raises(SimulationError) as info:
+            master.run(0.01, 1e-3, inputs)
+    err = info.value
+    assert err.step == 5 and err.time == pytest.approx(0.005)
+    assert any("motorA.torque" in m and "0.005" in m for m in err.messages), err.messages
+    assert len(err.partial) == 5 and np.all(np.isfinite(err.partial["table.angle"]))
+
+
+def test_non_positive_step_and_divergence_are_discarded_with_explanations(plant_fmu):
+    with Master(plant_fmu) as master:
+        with pytest.raises(SimulationError) as info:
+            master.run(0.01, 1e-3, parameters={"solver.internalStep": 5e-3},
+                       inputs=lambda t, y: {"motorA.torque": 1.0})
+        assert any("diverged" in m for m in info.value.messages)
+
+
+def test_get_set_state_reproduces_the_trajectory_bit_for_bit(plant_fmu):
+    with Master(plant_fmu) as master:
+        s = master._slave
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        vr = [master.variables[n].valueReference for n in REAL_OUTPUTS if master.variables[n].type == "Real"]
+        u = master.variables["motorA.torque"].valueReference
+        h = 1e-3
+        for k in range(10):
+            s.setReal([u], [0.5 * math.sin(k)])
+            s.doStep(k * h, h)
+        state = s.getFMUstate()
+        blob = s.serializeFMUstate(state)
+
+        def run_from(k0):
+            rows = []
+            for k in range(k0, k0 + 10):
+                s.setReal([u], [0.5 * math.sin(k)])
+                s.doStep(k * h, h)
+                rows.append(s.getReal(vr))
+            return rows
+
+        first = run_from(10)
+        s.setFMUstate(state)
+        second = run_from(10)
+        s.setFMUstate(s.deSerializeFMUstate(blob))
+        third = run_from(10)
+        s.freeFMUstate(state)
+        s.terminate()
+    assert first == second == third
