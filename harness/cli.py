@@ -183,6 +183,8 @@ def build_parser() -> argparse.ArgumentParser:
     rev.add_argument("--kind", choices=["sine", "triangle"], default="sine", help="reference shape")
     rev.add_argument("--amplitude", type=positive, default=0.5, help="amplitude [deg]")
     rev.add_argument("--cycles", type=at_least(1), default=2, help="number of cycles")
+    rev.add_argument("--band", type=positive, default=1.0,
+                     help="error band [arcsec] that ends a reversal's window (else the next reversal ends it)")
 
     pre = command("preload", "preload sufficiency: lost motion under steady + alternating table load (minutes)",
                   commands.cmd_preload)

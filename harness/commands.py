@@ -153,7 +153,7 @@ def cmd_reversal(args) -> int:
     from harness.experiments.plots import time_plot
 
     out, payload, result, record = closed_loop(args, "reversal", lambda m, c, p: reversal(
-        m, c, args.kind, amplitude=math.radians(args.amplitude), cycles=args.cycles, progress=p))
+        m, c, args.kind, amplitude=math.radians(args.amplitude), cycles=args.cycles, band=args.band, progress=p))
     payload.update({"time_s": record["time"].tolist(), "reference_arcsec": (record["reference"] * ARCSEC_PER_RAD).tolist(),
                     "table_angle_arcsec": (record["table.angle"] * ARCSEC_PER_RAD).tolist()})
     write_json(out / "reversal.json", payload)

@@ -2,7 +2,8 @@
 
 * :func:`contact`: a spring-damper with a backlash dead band (both meshes);
 * :func:`gear_mesh`: the small-gear/table mesh of the paper's eqs. 1-3, with
-  position-dependent stiffness K(psi) and static transmission error eps(psi);
+  position-dependent stiffness K(psi) and static transmission error eps(psi),
+  their harmonics from one sin/cos pair of the mesh phase (:func:`angle_multiples`);
 * :func:`worm_mesh`: the worm/wheel mesh, its thread-direction coordinate and
   sliding velocity;
 * :func:`worm_friction`, :func:`table_friction`: the elasto-plastic friction
@@ -75,13 +76,52 @@ def mesh_phase(k, theta_p: float, theta_2: float) -> float:
     return k.z1 * (k.w1 * theta_p + k.w2r * theta_2)
 
 
-def ste(k, psi: float) -> tuple[float, float]:
-    """Static transmission error eps(psi) [m] and d eps / d psi [m/rad]."""
+def angle_multiples(psi: float, order: int) -> tuple[list, list]:
+    """sin(n psi) and cos(n psi) [1] for n = 1 .. ``order`` from one libm sin/cos pair.
+
+    Angle addition, sin((n+1) x) = sin(n x) cos x + cos(n x) sin x and
+    cos((n+1) x) = cos(n x) cos x - sin(n x) sin x, replaces 2 (order - 1)
+    transcendental calls per mesh evaluation.  Harmonic 1 is libm's own
+    result; for n = 2, 3 the rounding error stays below 4 n ulp of 1
+    whatever psi (each step adds two rounded products and a rounded sum of
+    unit-bounded terms to an error it multiplies by at most 1),
+    ``tests/double_worm_drive/test_elements.py`` checks (8 n + 1) ulp against libm.
+    """
+    s1, c1 = math.sin(psi), math.cos(psi)
+    sines, cosines = [s1], [c1]
+    for _ in range(order - 1):
+        s, c = sines[-1], cosines[-1]
+        sines.append(s * c1 + c * s1)
+        cosines.append(c * c1 - s * s1)
+    return sines, cosines
+
+
+def phase_shifted(s: float, c: float, phase: float) -> tuple[float, float]:
+    """sin(x + phase), cos(x + phase) from s = sin x, c = cos x; unchanged (exact) for phase 0."""
+    if phase == 0.0:
+        return s, c
+    cp, sp = math.cos(phase), math.sin(phase)
+    return s * cp + c * sp, c * cp - s * sp
+
+
+def ste_order(k) -> int:
+    """Highest harmonic order of the STE (0 without STE)."""
+    return k.ste_harmonics[-1][0] if k.ste_harmonics else 0
+
+
+def ste(k, psi: float, multiples=None) -> tuple[float, float]:
+    """Static transmission error eps(psi) [m] and d eps / d psi [m/rad].
+
+    eps = sum_n eps_n sin(n psi + phi_n); ``multiples`` are
+    :func:`angle_multiples` of psi if the caller has them.
+    """
     e = ed = 0.0
-    for n, amp, ph in k.ste_harmonics:
-        arg = n * psi + ph
-        e += amp * math.sin(arg)
-        ed += n * amp * math.cos(arg)
+    if k.ste_harmonics:
+        sines, cosines = multiples or angle_multiples(psi, ste_order(k))
+        for n, amp, ph in k.ste_harmonics:
+            sn, cn = phase_shifted(sines[n - 1], cosines[n - 1], ph)
+            e += amp * sn
+            ed += n * amp * cn
     return e, ed
 
 
@@ -98,16 +138,17 @@ def gear_mesh(k, thp, wp, th2, w2):
     r1, r2, z1 = k.r1, k.r2, k.z1
     psi = z1 * (k.w1 * thp + k.w2r * th2)
     psid = z1 * (k.w1 * wp + k.w2r * w2)
-    arg = psi + k.phi_k
-    K = k.k_m + k.k_n * math.cos(arg)
-    eps, epsp = ste(k, psi) if k.ste_harmonics else (0.0, 0.0)
+    multiples = angle_multiples(psi, max(1, ste_order(k)))
+    sin_k, cos_k = phase_shifted(multiples[0][0], multiples[1][0], k.phi_k)  # of psi + phi_k
+    K = k.k_m + k.k_n * cos_k
+    eps, epsp = ste(k, psi, multiples) if k.ste_harmonics else (0.0, 0.0)
     delta = r1 * thp - r2 * th2
     u = delta - eps
     ud = r1 * wp - r2 * w2 - epsp * psid
     P, f, state = contact(u, ud, K, k.c_mesh, k.b, k.damping_in_gap)
     if k.energy_consistent:
         # generalised forces of U = K(psi) f(u)^2 / 2 with u = delta - eps(psi)
-        half_dK = -0.5 * k.k_n * math.sin(arg) * f * f
+        half_dK = -0.5 * k.k_n * sin_k * f * f
         load_p = P * (r1 - epsp * z1 * k.w1) + half_dK * z1 * k.w1
         load_2 = P * (-r2 - epsp * z1 * k.w2r) + half_dK * z1 * k.w2r
     else:

@@ -20,7 +20,27 @@ from .layout import StateLayout
 from .parameters import validate
 from .presets import PRESETS
 
-__all__ = ["DriveModel", "DivergenceError"]
+__all__ = ["DriveModel", "DivergenceError", "bundled_kernel"]
+
+_BUNDLED: dict = {}
+
+
+def bundled_kernel():
+    """The compiled kernel shipped next to this package (``kernel/`` after an FMU build): ``(library, note)``.
+
+    ``library`` is None when there is none or it does not load; ``note`` then
+    says why.  Loaded once per process: a library stays mapped even after its
+    file is gone (an FMU's extraction folder removed while its modules live on).
+    """
+    if "result" not in _BUNDLED:
+        from .compiled import KERNEL_DIR, load_kernel, library_filename
+
+        path = KERNEL_DIR / library_filename()
+        try:
+            _BUNDLED["result"] = (load_kernel(path), "")
+        except OSError as exc:
+            _BUNDLED["result"] = (None, str(exc))
+    return _BUNDLED["result"]
 
 
 class DriveModel:
@@ -34,6 +54,10 @@ class DriveModel:
     assemble : bool
         Start from the preloaded assembly equilibrium (mode 1) instead of the
         undeformed state.
+    kernel : compiled.KernelLibrary or None
+        Step with the compiled C kernel (bit-identical, about 50 times faster)
+        instead of the Python functions of :mod:`.equations` and
+        :mod:`.integrator`; default :attr:`default_kernel` (None: Python).
 
     Attributes
     ----------
@@ -49,9 +73,15 @@ class DriveModel:
         Highest natural frequency of the linearised model [rad/s].
     h : float
         Internal RK4 step [s] (``solver.internalStep`` or the automatic rule).
+    kernel : str
+        ``"python"`` or ``"compiled"``: the stepping in use.
     """
 
-    def __init__(self, values: dict | None = None, assemble: bool = True):
+    #: Kernel library used when none is given (None: the Python kernel); the tests set it to run
+    #: every physics test on both kernels.
+    default_kernel = None
+
+    def __init__(self, values: dict | None = None, assemble: bool = True, kernel=None):
         p = validate(values or {})
         self.params = p
         self.preset_values = PRESETS[p["preset"]](p)
@@ -62,9 +92,31 @@ class DriveModel:
         self.inputs = (0.0, 0.0, 0.0)             # motorA.torque, motorB.torque, table.loadTorque
         self.omega_max = linearisation.natural_frequencies(self.constants)[-1]
         h_user = p["solver.internalStep"]
+        limit = integrator.stable_step_limit(self.omega_max)
+        if h_user > limit:
+            raise ValueError(
+                f"parameter solver.internalStep = {h_user!r} s exceeds RK4's stability limit 2 sqrt(2) / omega_max "
+                f"= {limit:.4g} s of this drive's stiffest mode (omega_max = {self.omega_max:.6g} rad/s); "
+                f"allowed: (0, {limit:.4g}] s, or 0 for the automatic rule")
         self.h = h_user if h_user > 0.0 else integrator.automatic_step(self.omega_max)
         if assemble and assembly.needs_assembly(self.constants):
             self._x, self._slip = assembly.assemble(self.constants)
+        #: :meth:`energy` of the start state [J]: the reference of the ``system.energy`` output
+        self.energy_reference = equations.energy(self.constants, self._x, self._slip)
+        library = kernel if kernel is not None else self.default_kernel
+        #: why the compiled kernel is not in use although ``solver.kernel = 'auto'`` asked for it ("" if it is)
+        self.kernel_note = ""
+        if library is None and p["solver.kernel"] != "python":
+            library, self.kernel_note = bundled_kernel()
+            if library is None and p["solver.kernel"] == "compiled":
+                raise ValueError(f"parameter solver.kernel = 'compiled' but the compiled kernel is not available: "
+                                 f"{self.kernel_note}; allowed: 'auto' or 'python' here")
+        self._stepper = None
+        if library is not None:
+            from .compiled import CompiledStepper
+
+            self._stepper = CompiledStepper(library, self.constants)
+        self.kernel = "python" if self._stepper is None else "compiled"
 
     # --- structure -------------------------------------------------------------
     @property
@@ -141,8 +193,12 @@ class DriveModel:
         Raises ``DivergenceError`` if the state becomes non-finite or
         unbounded; the state before the step is then kept.
         """
-        self._x, self._slip = integrator.advance(self.constants, self._x, self._slip, self.inputs,
-                                                 self.h, step, self.omega_max)
+        if self._stepper is not None:
+            self._x, self._slip = self._stepper.advance(self._x, self._slip, self.inputs, self.h, step,
+                                                        self.omega_max)
+        else:
+            self._x, self._slip = integrator.advance(self.constants, self._x, self._slip, self.inputs,
+                                                     self.h, step, self.omega_max)
 
     # --- derived quantities ----------------------------------------------------
     def derivatives(self, x=None, inputs=None, out=None) -> list:
@@ -151,11 +207,24 @@ class DriveModel:
                                      self.inputs if inputs is None else inputs, out=out)
 
     def outputs(self) -> dict:
-        """Named outputs at the current state (FMI output names, SI units)."""
-        return equations.outputs(self.constants, self._x, self._slip, self.inputs)
+        """Named outputs at the current state (FMI output names, SI units).
+
+        ``system.energy`` is :meth:`energy` minus :attr:`energy_reference`: the
+        mechanical energy relative to the start state (the preloaded assembly at
+        rest), so it is 0 at rest after assembly and never negative near it.
+        """
+        if self._stepper is not None:
+            out = self._stepper.outputs(self._x, self._slip, self.inputs)
+        else:
+            out = equations.outputs(self.constants, self._x, self._slip, self.inputs)
+        out["system.energy"] -= self.energy_reference
+        return out
 
     def energy(self) -> float:
-        """Kinetic plus elastic energy [J] (preload spring relative to its assembly length)."""
+        """Kinetic plus elastic energy [J]: springs relaxed at zero deflection, the preload spring at its
+        uncompressed assembly length (so the preloaded state stores -F_0 (z_A - z_B) + k_p (z_A - z_B)^2 / 2)."""
+        if self._stepper is not None:
+            return self._stepper.energy(self._x, self._slip)
         return equations.energy(self.constants, self._x, self._slip)
 
     def mesh_phase(self, theta_p: float, theta_2: float) -> float:

@@ -189,7 +189,12 @@ PARAMETERS: tuple[ParamSpec, ...] = (
        description="Damping ratio of the table stick spring on the table inertia."),
     # --- solver --------------------------------------------------------
     _p("solver.internalStep", "Real", 0.0, "s", low=0.0, high=1e-2,
-       description="Internal RK4 step; 0 = automatic rule h = 1 ms / ceil(1 ms * omega_max / 0.2)."),
+       description="Internal RK4 step; 0 = automatic rule h = 1 ms / ceil(1 ms * omega_max / 0.2). "
+                   "A step above RK4's stability limit 2 sqrt(2) / omega_max is refused at initialization."),
+    _p("solver.kernel", "String", "auto", choices=("auto", "compiled", "python"),
+       description="Stepping kernel: 'compiled' the C kernel shipped in the FMU (bit-identical to the Python "
+                   "model, about 50 times faster; an initialization error if it does not load), 'python' the "
+                   "Python model, 'auto' compiled if it loads, else Python with a warning saying why."),
 )
 
 SPECS: dict[str, ParamSpec] = {s.name: s for s in PARAMETERS}

@@ -48,7 +48,8 @@ OUTPUTS: tuple[Signal, ...] = (
     Signal("wormA.contact", "Integer", "", "Worm mesh A contact state (+1, 0, -1)."),
     Signal("wormB.contact", "Integer", "", "Worm mesh B contact state (+1, 0, -1)."),
     Signal("table.frictionTorque", "Real", "N.m", "Table bearing friction torque (opposes positive motion when positive)."),
-    Signal("system.energy", "Real", "J", "Kinetic plus elastic energy of the drive."),
+    Signal("system.energy", "Real", "J", "Kinetic plus elastic energy of the drive relative to its start "
+           "state (the preloaded assembly at rest): 0 at rest after initialization."),
 )
 
 CALCULATED: tuple[Signal, ...] = (
@@ -65,6 +66,7 @@ CALCULATED: tuple[Signal, ...] = (
     Signal("drive.totalRatio", "Real", "1", "Motor angle per table angle, i_w r2 / r1."),
     Signal("solver.step", "Real", "s", "Internal RK4 step in use."),
     Signal("solver.omegaMax", "Real", "rad/s", "Highest natural frequency of the linearised model (step rule input)."),
+    Signal("solver.kernelInUse", "String", "", "Stepping kernel in use: 'compiled' or 'python' (see solver.kernel)."),
 )
 
 
@@ -86,4 +88,5 @@ def calculated_values(model) -> dict:
         "drive.totalRatio": model.total_ratio,
         "solver.step": model.h,
         "solver.omegaMax": model.omega_max,
+        "solver.kernelInUse": model.kernel,
     }

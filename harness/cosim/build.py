@@ -177,7 +177,7 @@ def _documentation_folder(target: Path) -> Path:
 def _shipped_files(package: Path) -> list[Path]:
     """The physics package's files that go into an FMU (relative paths): its modules, no slaves or caches."""
     return sorted(p.relative_to(package) for p in package.rglob("*")
-                  if p.is_file() and "__pycache__" not in p.parts and p.parts[len(package.parts)] != "slaves"
+                  if p.is_file() and "__pycache__" not in p.parts and p.parts[len(package.parts)] not in ("slaves", "native")
                   and p.suffix in (".py", ".c", ".h"))
 
 
@@ -191,8 +191,29 @@ def shipped_names(package: Path, slave: Path) -> tuple[str, str]:
     return f"{package.name}_{tag}", f"{slave.stem}_{tag}"
 
 
-def _build_pythonfmu(slave: Path, out: Path, package: Path, documentation: Path | None = None, **options) -> Path:
-    """Build a pythonfmu FMU from ``slave``, shipping ``package`` under its unique name; returns the raw FMU."""
+def _compile_kernel(target: Path) -> Path | None:
+    """Compile the C kernel into ``target`` (the shipped package's ``kernel/``); None, with a message, if it cannot.
+
+    The library and its generated headers sit beside the C sources they came
+    from.  Without a C compiler the FMU still works: ``solver.kernel = 'auto'``
+    then steps with the Python kernel and logs why.
+    """
+    from double_worm_drive.compiled import KernelBuildError, build_kernel
+
+    try:
+        return build_kernel(target)
+    except KernelBuildError as exc:
+        sys.stderr.write(f"warning: the compiled kernel was not built, so the FMU will step with the Python "
+                         f"kernel: {' '.join(str(exc).split())[:300]}\n")
+        return None
+
+
+def _build_pythonfmu(slave: Path, out: Path, package: Path, documentation: Path | None = None,
+                     compile_kernel: bool = False, **options) -> Path:
+    """Build a pythonfmu FMU from ``slave``, shipping ``package`` under its unique name; returns the raw FMU.
+
+    ``compile_kernel`` also compiles the C kernel into the shipped package (the plant FMU).
+    """
     from pythonfmu.builder import FmuBuilder
 
     package_name, module_name = shipped_names(package, slave)
@@ -202,6 +223,8 @@ def _build_pythonfmu(slave: Path, out: Path, package: Path, documentation: Path 
     for rel in _shipped_files(package):
         (shipped / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(package / rel, shipped / rel)
+    if compile_kernel:
+        _compile_kernel(shipped / "kernel")
     script = staging / f"{module_name}.py"
     text = re.sub(rf"(?m)^(\s*)(from|import) {re.escape(package.name)}\b", rf"\1\2 {package_name}",
                   slave.read_text())
@@ -225,7 +248,7 @@ def build_plant(out_dir: Path, package: Path = PHYSICS_PACKAGE) -> Path:
     with tempfile.TemporaryDirectory(prefix="dwd_build_") as tmp:
         doc = _documentation_folder(Path(tmp) / "documentation")
         raw = _build_pythonfmu(Path(package) / "slaves" / "DoubleWormDrive.py", Path(tmp), Path(package), doc,
-                               canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+                               compile_kernel=True, canGetAndSetFMUstate=True, canSerializeFMUstate=True)
         return _patched_copy(raw, out_dir / "DoubleWormDrive.fmu", _variable_meta())
 
 

@@ -12,11 +12,20 @@ from harness.servo.loop import LoopConfig, run_loop
 from harness.servo.references import sequence, sine_reference, triangle_reference
 from harness.units import ARCSEC_PER_RAD
 
+#: Band [arcsec] the tracking error must re-enter to end a reversal's window (else the next reversal ends it).
+REVERSAL_BAND_ARCSEC = 1.0
+
 
 def reversal(master, config: LoopConfig, kind: str = "sine", amplitude: float = math.radians(0.5),
              frequency: float = 0.5, speed: float = 0.02, accel: float = 1.0, cycles: int = 2,
-             window: float = 0.1, progress=None) -> tuple[dict, np.ndarray]:
-    """Track a sine or triangle with direction reversals; spike, delay and RMS error in arcsec / s."""
+             band: float = REVERSAL_BAND_ARCSEC, progress=None) -> tuple[dict, np.ndarray]:
+    """Track a sine or triangle with direction reversals; spike, delay and RMS error in arcsec / s.
+
+    Each reversal is followed until the tracking error is back inside ``band``
+    [arcsec] or until the next reversal (``harness.metrics.tracking.reversal_metrics``);
+    ``windows_s`` reports the window used after each reversal and ``window_s``
+    the longest of them.
+    """
     if kind == "sine":
         ref = sine_reference(amplitude, frequency)
         stop = cycles / frequency
@@ -28,8 +37,9 @@ def reversal(master, config: LoopConfig, kind: str = "sine", amplitude: float = 
     record = run_loop(master, config, ref, stop, progress=progress)
     v_ref = np.array([ref(t)[1] for t in record["time"]])
     m = reversal_metrics(record["time"], record["reference"] * ARCSEC_PER_RAD, record["table.angle"] * ARCSEC_PER_RAD,
-                         v_ref, window=window)
-    result = {"kind": kind, "amplitude_deg": math.degrees(amplitude), "window_s": window,
+                         v_ref, band=band)
+    result = {"kind": kind, "amplitude_deg": math.degrees(amplitude), "band_arcsec": band,
+              "windows_s": m["windows_s"], "window_s": max(m["windows_s"], default=0.0),
               "reversal_times_s": m["reversal_times_s"], "spikes_arcsec": m["spikes"], "delays_s": m["delays_s"],
               REVERSAL_SPIKE: m["spike_max"], REVERSAL_DELAY: m["delay_mean_s"],
               "delay_threshold_arcsec": m["threshold"], REVERSAL_RMS: m["rms_error"]}

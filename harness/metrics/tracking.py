@@ -14,30 +14,47 @@ def reversal_times(t, v_ref, threshold: float = 0.0) -> np.ndarray:
     return t[flips]
 
 
-def reversal_metrics(t, reference, actual, v_ref, window: float = 0.1, threshold: float = 0.5) -> dict:
+def reversal_metrics(t, reference, actual, v_ref, band: float = 1.0, threshold: float = 0.5) -> dict:
     """Spike, delay and RMS error of a tracking run with direction reversals.
 
     ``reference``/``actual`` are positions, ``v_ref`` the reference velocity.
-    For each reversal at t_r: the spike is max |reference - actual| in
-    [t_r, t_r + window]; the delay is the time from t_r until the actual
-    position has moved ``threshold`` back from its extreme in the old
-    direction (a lost-motion dead time: the gap crossing and wind-up).  Units
-    are those of the inputs (positions) and seconds.
+    Each reversal at t_r is followed until the error is back inside ``band``
+    for good, or until the next reversal (or the end of the record): the
+    window ends at t_back, the first time after which |error| <= band up to
+    the next reversal.  The spike is max |reference - actual| over
+    [t_r, t_back] and ``windows_s`` gives each t_back - t_r, so the peak is
+    never cut off by a fixed window, and an error that crosses zero on its
+    way is followed through.  An error that never leaves the band has a
+    window of 0 and its largest value as the spike.  The delay is the time
+    from t_r until the actual position has moved ``threshold`` back from its
+    extreme in the old direction (a lost-motion dead time: the gap crossing
+    and wind-up).  Units are those of the inputs (positions) and seconds.
     """
     t, ref, act, v = np.asarray(t), np.asarray(reference), np.asarray(actual), np.asarray(v_ref)
     err = ref - act
-    spikes, delays = [], []
+    spikes, delays, windows = [], [], []
     times = reversal_times(t, v)
-    for tr in times:
-        k0 = int(np.searchsorted(t, tr))
-        sel = (t >= tr) & (t <= tr + window)
-        spikes.append(float(np.max(np.abs(err[sel]))))
+    starts = [int(np.searchsorted(t, tr)) for tr in times]
+    for i, (tr, k0) in enumerate(zip(times, starts)):
+        k_next = starts[i + 1] if i + 1 < len(starts) else len(t)
+        seg = np.abs(err[k0:k_next])
+        out = np.nonzero(seg > band)[0]
+        if not len(seg):
+            spikes.append(float("nan"))
+            windows.append(0.0)
+        elif not len(out):
+            spikes.append(float(np.max(seg)))
+            windows.append(0.0)
+        else:
+            back = min(out[-1] + 1, len(seg) - 1)  # first sample of the final stay inside the band
+            spikes.append(float(np.max(seg[:back + 1])))
+            windows.append(float(t[k0 + back] - tr))
         new_dir = np.sign(v[k0])
         old_extreme = -new_dir * np.maximum.accumulate(-new_dir * act[k0:])
         moved = np.nonzero(new_dir * (act[k0:] - old_extreme) > threshold)[0]
         delays.append(float(t[k0 + moved[0]] - tr) if len(moved) else float("nan"))
-    return {"reversal_times_s": times.tolist(), "spikes": spikes, "delays_s": delays,
-            "spike_max": max(spikes) if spikes else float("nan"),
+    return {"reversal_times_s": times.tolist(), "spikes": spikes, "delays_s": delays, "windows_s": windows,
+            "band": band, "spike_max": max(spikes) if spikes else float("nan"),
             "delay_mean_s": float(np.nanmean(delays)) if delays else float("nan"),
             "threshold": threshold, "rms_error": float(np.sqrt(np.mean(err ** 2)))}
 

@@ -59,6 +59,7 @@ def make_config(drive: str, loop: str, overrides: dict | None = None, step: floa
         law_name = law
     plant = {**base, **(overrides or {}), "solver.internalStep": internal_step}
     model = DriveModel(plant, assemble=False)
+    check_servo_plant(model)
     n = model.total_ratio
     key = tuple(sorted(plant.items()))
     gains = designed_gains(key, loop, step, "pid")
@@ -75,6 +76,30 @@ def make_config(drive: str, loop: str, overrides: dict | None = None, step: floa
         law_obj = SingleMotor()
     return LoopConfig(gains=gains, law=law_obj, loop=loop, total_ratio=n, torque_limit=torque_limit,
                       step=step, plant=plant, cascade=cascade, motors=1 if law_name == "single" else 2)
+
+
+def check_servo_plant(model: DriveModel) -> None:
+    """Refuse the ``paper`` preset for closed-loop moves, with the reason.
+
+    The paper's Table 2 implies an STE amplitude eps_1 = f_a l = 1538.4 x 1 um
+    = 1.54 mm (presets.paper_preset): as the table turns, that displacement
+    swings each gear-mesh force by about k_m eps_1 = 15 kN at the mesh
+    frequency, and the self-locking worms pass it to the motors.  Measured: a
+    1 rad, 1 s move of the double drive ends at 0.36 rad with the torque
+    saturated, while the same radii and soft mesh with a 2 um STE track it to
+    the encoder resolution (docs/results.md, "The paper preset in a servo
+    loop").  The preset exists for the paper's dimensionless study.
+    """
+    if model.params["preset"] != "paper":
+        return
+    k = model.constants
+    ste = max((abs(amp) for _, amp, _ in k.ste_harmonics), default=0.0)
+    raise ValueError(
+        f"preset 'paper' cannot run a closed-loop move: its STE amplitude {ste * 1e3:.3g} mm (the paper's "
+        f"f_a = 1538 with l = 1 um) swings each gear-mesh force by k_m * eps = {k.k_m * ste:.0f} N as the table "
+        "turns, so no servo positions the table; the preset is for the paper's dimensionless study "
+        "(python -m harness paper). Use preset 'iso6336', or 'custom' with the paper's radii and stiffness "
+        "and a micrometre STE")
 
 
 #: Designs handed in by another process (a sweep's parent), keyed like :func:`_designed`.

@@ -60,3 +60,17 @@ def test_paper_time_varying_form_is_not_conservative():
     e0, energies, _, _ = energy_history({"preset": "paper", "drive.mode": 1, "mesh.energyConsistent": False},
                                         t_end=0.3)
     assert np.max(np.abs(energies - e0)) / abs(e0) > 1e-2
+
+
+@pytest.mark.parametrize("params", [{}, {"drive.mode": 0}, {"preset": "paper"}], ids=["double", "single", "paper"])
+def test_system_energy_is_zero_at_the_assembled_rest_state_and_stays_there(params):
+    """system.energy is relative to the start state (the preloaded assembly at rest), not negative at rest.
+
+    The preloaded assembly is a static equilibrium, so with no input the state does not move
+    and the energy output stays at 0 to rounding (the stored preload energy is the reference).
+    """
+    model = DriveModel(params)
+    assert model.outputs()["system.energy"] == 0.0
+    for _ in range(100):
+        model.advance(1e-3)
+    assert abs(model.outputs()["system.energy"]) < 1e-9 * max(1.0, abs(model.energy_reference))

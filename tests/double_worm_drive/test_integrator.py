@@ -56,8 +56,20 @@ def test_non_finite_input_is_an_error(value):
         model.set_inputs(0.0, 0.0, value)
 
 
+def test_an_internal_step_beyond_the_rk4_stability_limit_is_rejected_with_the_limit():
+    """Classical RK4 is stable on the imaginary axis for |h omega| <= 2 sqrt(2) (Hairer & Wanner,
+    Solving ODEs II, section IV.2); beyond it the stiffest mode grows, friction or not."""
+    omega_max = DriveModel().omega_max
+    limit = 2 * math.sqrt(2) / omega_max
+    assert DriveModel({"solver.internalStep": 0.999 * limit}).h == 0.999 * limit
+    with pytest.raises(ValueError, match="solver.internalStep") as info:
+        DriveModel({"solver.internalStep": 1e-3})
+    assert f"{limit:.4g}" in str(info.value)
+
+
 def test_divergence_is_detected_and_the_state_restored():
-    model = DriveModel({"solver.internalStep": 10 * 2.8 / DriveModel().omega_max})
+    model = DriveModel()
+    model.h = 10 * 2.8 / model.omega_max  # past the initialization check: the run-time guard must catch it
     model.set_inputs(1.0, 0.0, 0.0)
     before = model.get_state()
     with pytest.raises(DivergenceError, match="internal step"):

@@ -2,12 +2,22 @@
 
 Thin FMI plumbing: it maps FMI variables onto :class:`DriveModel` and turns
 bad input into FMI error statuses with a log message.  The physics lives in
-the ``wormdrive_*`` modules shipped as resources (imported by plain name).
+the ``double_worm_drive`` package shipped in resources/ under a name unique to
+its content (the build rewrites the imports below).
 
 Errors never raise a Python exception across the FMI boundary: pythonfmu
 0.7 turns one into fmi2Fatal and then releases the slave's Python objects
 twice (``handle_py_exception`` calls ``cleanPyObject`` and so does the
-destructor), which corrupts the host process.  Instead (docs/using-the-fmu.md):
+destructor), which corrupts the host process.  pythonfmu 0.7 has no way for
+Python code to return fmi2Error from a get, set or state call, so the slave
+overrides pythonfmu's accessors (which raise on an unknown value reference or
+a wrong type) and never raises (docs/using-the-fmu.md):
+
+* an unknown value reference, a get or set of the wrong type, or a corrupt
+  serialized state: an error log naming the cause; the call itself returns
+  fmi2OK (NaN, 0, false or "" for a bad get, nothing changed for a bad set),
+  and the next ``fmi2DoStep`` is refused with fmi2Discard repeating the cause,
+  so the error cannot pass unnoticed;
 
 * an invalid parameter: ``fmi2ExitInitializationMode`` logs an error naming
   the parameter, its value and the allowed range; outputs then read NaN and
@@ -50,6 +60,7 @@ class DoubleWormDrive(Fmi2Slave):
         self._calculated: dict = {}
         self._initialized = False
         self._error: str | None = None  # why the parameters do not make a model
+        self._fault: str | None = None  # an illegal call since the last step, refused at the next doStep
         for spec in PARAMETERS:
             self.register_variable(_TYPES[spec.kind](
                 spec.name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
@@ -71,6 +82,64 @@ class DoubleWormDrive(Fmi2Slave):
                 sig.name, causality=Fmi2Causality.calculatedParameter, variability=Fmi2Variability.fixed,
                 initial=Fmi2Initial.calculated, description=sig.description,
                 getter=self._calculated_getter(sig.name)))
+        self._output_names = {var.value_reference: var.name for var in self.vars.values()
+                              if isinstance(var, Real) and var.causality == Fmi2Causality.output}
+
+    # --- guarded FMI accessors (pythonfmu's raise, which is fmi2Fatal) --------
+    def _illegal(self, message: str):
+        self.log(message, Fmi2Status.error)
+        self._fault = self._fault or message
+
+    def _get(self, vrs, kind: str, missing, cast):
+        values = []
+        for vr in vrs:
+            var = self.vars.get(vr)
+            if var is None or not isinstance(var, _TYPES[kind]):
+                what = "no variable" if var is None else f"{var.name}, a {type(var).__name__}"
+                self._illegal(f"fmi2Get{kind}: value reference {vr} is {what}, not a {kind} variable")
+                values.append(missing)
+            else:
+                values.append(cast(var.getter()))
+        return values
+
+    def _set(self, vrs, values, kind: str):
+        for vr, value in zip(vrs, values):
+            var = self.vars.get(vr)
+            if var is None or not isinstance(var, _TYPES[kind]) or var.setter is None:
+                what = ("no variable" if var is None else f"{var.name}, a {type(var).__name__}"
+                        if not isinstance(var, _TYPES[kind]) else f"{var.name}, which cannot be set")
+                self._illegal(f"fmi2Set{kind}: value reference {vr} is {what}; {value!r} ignored")
+            else:
+                var.setter(value)
+
+    def get_real(self, vrs):
+        # hot path: the outputs of the last step, one dict lookup each
+        names, out = self._output_names, self._outputs
+        try:
+            return [out[names[vr]] for vr in vrs]
+        except KeyError:
+            return self._get(vrs, "Real", math.nan, float)
+
+    def get_integer(self, vrs):
+        return self._get(vrs, "Integer", 0, int)
+
+    def get_boolean(self, vrs):
+        return self._get(vrs, "Boolean", False, bool)
+
+    def get_string(self, vrs):
+        return self._get(vrs, "String", "", str)
+
+    def set_real(self, vrs, values):
+        self._set(vrs, values, "Real")
+
+    def set_integer(self, vrs, values):
+        self._set(vrs, values, "Integer")
+
+    def set_boolean(self, vrs, values):
+        self._set(vrs, values, "Boolean")
+
+    def set_string(self, vrs, values):
+        self._set(vrs, values, "String")
 
     # --- variable accessors -------------------------------------------------
     def _param_getter(self, name):
@@ -124,6 +193,10 @@ class DoubleWormDrive(Fmi2Slave):
                 self._model = model
             except Exception as exc:  # noqa: BLE001 - nothing may cross the FMI boundary
                 self._error = f"invalid parameters: {exc}"
+            else:
+                if model.kernel_note:
+                    self.log(f"solver.kernel = 'auto': stepping with the Python kernel, because "
+                             f"{model.kernel_note}", Fmi2Status.warning)
         return self._model
 
     # --- FMI lifecycle ------------------------------------------------------
@@ -133,6 +206,11 @@ class DoubleWormDrive(Fmi2Slave):
         self._initialized = True
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        if self._fault is not None:
+            self.log(f"doStep at t = {current_time!r} s refused after an illegal call: {self._fault}",
+                     Fmi2Status.error)
+            self._fault = None
+            return False
         model = self._ensure_model()
         if model is None:
             self.log(f"doStep at t = {current_time!r} s refused: {self._error}", Fmi2Status.error)
@@ -160,12 +238,29 @@ class DoubleWormDrive(Fmi2Slave):
                 "initialized": self._initialized, "model": None if model is None else model.get_state()}
 
     def _set_fmu_state(self, state):
-        self._values = dict(state["values"])
-        self._inputs = dict(state["inputs"])
-        self._model = None
-        self._error = None
-        model = self._ensure_model()
-        if model is not None and state["model"] is not None:
-            model.set_state(state["model"])
-            self._outputs = model.outputs()
+        try:
+            if "corrupt" in state:
+                raise ValueError(state["corrupt"])
+            values, inputs = dict(state["values"]), dict(state["inputs"])
+            model = DriveModel(values)
+            if state["model"] is not None:
+                model.set_state(state["model"])
+            outputs, calculated = model.outputs(), calculated_values(model)
+        except Exception as exc:  # noqa: BLE001 - nothing may cross the FMI boundary
+            self._illegal(f"fmi2SetFMUstate / fmi2DeSerializeFMUstate: the state is not one of this FMU's "
+                          f"({exc}); the instance keeps its state")
+            return
+        self._values, self._inputs, self._model, self._error = values, inputs, model, None
+        self._outputs, self._calculated = outputs, calculated
         self._initialized = bool(state["initialized"])
+
+    @staticmethod
+    def _fmu_state_from_bytes(state: bytes):
+        # pythonfmu calls this on the class; a corrupt blob must not raise (fmi2Fatal)
+        try:
+            parsed = Fmi2Slave._fmu_state_from_bytes(state)
+            if not isinstance(parsed, dict):
+                raise ValueError("not a JSON object")
+            return parsed
+        except Exception as exc:  # noqa: BLE001
+            return {"corrupt": f"corrupt serialized state: {exc}"}

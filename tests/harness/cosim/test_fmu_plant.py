@@ -47,16 +47,19 @@ def _profile(t, y):
             "table.loadTorque": -50.0 if t > 0.02 else 0.0}
 
 
+@pytest.mark.parametrize("kernel", ["compiled", "python"])
 @pytest.mark.parametrize("params", [{}, {"drive.mode": 0, "mesh.backlash": 1e-5}, {"preset": "paper"}],
                          ids=["double", "single-backlash", "paper"])
-def test_fmu_outputs_equal_the_pure_model(plant_fmu, params):
+def test_fmu_outputs_equal_the_pure_model(plant_fmu, params, kernel):
+    """Both FMU kernels against the pure Python model, which this process runs itself."""
     with Master(plant_fmu) as master:
-        fmu = master.run(0.05, 1e-3, _profile, parameters=params)
+        fmu = master.run(0.05, 1e-3, _profile, parameters={**params, "solver.kernel": kernel})
+        assert master.get(["solver.kernelInUse"])["solver.kernelInUse"].decode() == kernel
         ran = shipped_modules(master)
     # the FMU ran its own copy of the physics, not the model this test compares it with
     assert ran and sys.modules["double_worm_drive.model"] not in ran
     assert all(not m.__name__.startswith("double_worm_drive.") for m in ran)
-    model = DriveModel(params)
+    model = DriveModel({**params, "solver.kernel": "python"})
     for k, t in enumerate(fmu["time"]):
         out = model.outputs()
         for name in REAL_OUTPUTS:
@@ -106,12 +109,25 @@ def test_non_finite_input_gives_discard_with_name_and_time_and_keeps_data(plant_
     assert len(err.partial) == 5 and np.all(np.isfinite(err.partial["table.angle"]))
 
 
-def test_non_positive_step_and_divergence_are_discarded_with_explanations(plant_fmu):
+def test_an_internal_step_beyond_the_stability_limit_is_refused_at_initialization(plant_fmu):
+    """RK4's stability limit is |h omega| <= 2 sqrt(2); the modelDescription allows up to 0.01 s."""
+    limit = 2 * math.sqrt(2) / DriveModel().omega_max
     with Master(plant_fmu) as master:
         with pytest.raises(SimulationError) as info:
-            master.run(0.01, 1e-3, parameters={"solver.internalStep": 5e-3},
-                       inputs=lambda t, y: {"motorA.torque": 1.0})
+            master.run(0.01, 1e-3, parameters={"solver.internalStep": 1e-3})
+        assert info.value.step is None  # refused before any step
+        text = " ".join(info.value.messages)
+        assert "solver.internalStep" in text and "stability limit" in text and f"{limit:.4g}" in text
+
+
+@pytest.mark.parametrize("kernel", ["compiled", "python"])
+def test_divergence_is_discarded_with_an_explanation(plant_fmu, kernel):
+    with Master(plant_fmu) as master:
+        with pytest.raises(SimulationError) as info:
+            master.run(0.01, 1e-3, parameters={"solver.kernel": kernel},
+                       inputs=lambda t, y: {"motorA.torque": 1e200})
         assert any("diverged" in m for m in info.value.messages)
+        assert np.all(np.isfinite(info.value.partial["table.angle"]))
 
 
 def test_get_set_state_reproduces_the_trajectory_bit_for_bit(plant_fmu):
@@ -145,3 +161,78 @@ def test_get_set_state_reproduces_the_trajectory_bit_for_bit(plant_fmu):
         s.freeFMUstate(state)
         s.terminate()
     assert first == second == third
+
+
+def test_the_default_fmu_steps_with_the_compiled_kernel(plant_fmu):
+    with Master(plant_fmu) as master:
+        master.run(0.002, 1e-3)
+        assert master.get(["solver.kernelInUse"])["solver.kernelInUse"] == b"compiled"
+        assert not [m for m in master.messages if "Python kernel" in m]
+
+
+def test_without_a_compiler_the_fmu_runs_the_python_kernel_and_says_why(tmp_path, monkeypatch, capsys):
+    from harness.cosim.build import build_plant
+
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-compiler"))
+    fmu = build_plant(tmp_path / "out")
+    assert "the compiled kernel was not built" in capsys.readouterr().err
+    with Master(fmu) as master:
+        master.run(0.002, 1e-3)  # auto
+        assert master.get(["solver.kernelInUse"])["solver.kernelInUse"] == b"python"
+        assert any("[warning]" in m and "Python kernel" in m for m in master.messages)
+        with pytest.raises(SimulationError, match="solver.kernel = 'compiled'"):
+            master.run(0.002, 1e-3, parameters={"solver.kernel": "compiled"})
+
+
+_ILLEGAL_CALLS = r'''
+import gc, sys
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave
+fmu = sys.argv[1]
+md = read_model_description(fmu)
+vr = {v.name: v.valueReference for v in md.modelVariables}
+slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu), modelIdentifier="DoubleWormDrive", instanceName="x")
+slave.instantiate(loggingOn=True)
+slave.setupExperiment(startTime=0.0)
+slave.enterInitializationMode()
+slave.exitInitializationMode()
+slave.setReal([vr["drive.mode"]], [0.5])             # a Real set on an Integer
+value = slave.getReal([9999])[0]                     # an unknown value reference
+assert value != value, value                         # NaN, never a plausible number
+try:
+    slave.doStep(0.0, 1e-3)                          # refused after the illegal calls
+    print("NOT REFUSED")
+except FMICallException as exc:
+    print("REFUSED" if exc.status == 2 else f"STATUS {exc.status}")
+slave.doStep(0.0, 1e-3)                              # the instance goes on
+state = slave.getFMUstate()
+blob = bytes(slave.serializeFMUstate(state))
+bad = slave.deSerializeFMUstate(b"{not json" + blob[:20])
+slave.setFMUstate(bad)                               # refused: the instance keeps its own state
+try:
+    slave.doStep(1e-3, 1e-3)
+    print("CORRUPT STATE NOT REFUSED")
+except FMICallException as exc:
+    print("CORRUPT STATE REFUSED")
+slave.fmi2FreeInstance(slave.component)
+gc.collect()
+print("SURVIVED")
+'''
+
+
+def test_illegal_calls_are_logged_refused_and_never_crash_the_host(plant_fmu, tmp_path):
+    """pythonfmu 0.7's own accessors return fmi2Fatal here, and the host then segfaults at the next
+    garbage collection (exit 139).  The slave's guarded accessors never raise: an error log, and the
+    next doStep is refused.  Run in a subprocess that frees the instance and collects garbage."""
+    import subprocess
+
+    script = tmp_path / "illegal.py"
+    script.write_text(_ILLEGAL_CALLS)
+    done = subprocess.run([sys.executable, str(script), str(plant_fmu)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    verdicts = [line for line in done.stdout.splitlines() if not line.startswith("[")]
+    assert verdicts == ["REFUSED", "CORRUPT STATE REFUSED", "SURVIVED"], done.stdout
+    log = done.stdout  # fmpy prints the FMU's log messages
+    assert "value reference 0 is drive.mode, a Integer" in log and "value reference 9999 is no variable" in log
+    assert "corrupt serialized state" in log

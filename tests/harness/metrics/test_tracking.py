@@ -20,12 +20,46 @@ def test_reversal_spike_and_delay_of_a_delayed_follower():
     d, w, thr = 0.02, 2 * math.pi, 1e-3
     ref = np.sin(w * t)
     act = np.sin(w * (t - d))
-    m = reversal_metrics(t, ref, act, w * np.cos(w * t), window=0.1, threshold=thr)
+    m = reversal_metrics(t, ref, act, w * np.cos(w * t), band=1e-6, threshold=thr)
     expected = d + math.acos(1 - thr) / w
     np.testing.assert_allclose(m["delays_s"], expected, atol=2e-5)
     # max |sin(x) - sin(x - w d)| over the window: bounded by w d
     assert 0 < m["spike_max"] <= w * d
     assert m["rms_error"] == pytest.approx(np.sqrt(np.mean((ref - act) ** 2)))
+
+
+def test_reversal_spike_peaking_after_100_ms_is_measured_whole():
+    """A lost-motion error pulse that peaks 0.15 s after each reversal and decays back into the band.
+
+    err(t) = P (t - t_r)/tau exp(1 - (t - t_r)/tau) peaks at t_r + tau with value P (a known
+    closed form); a fixed 0.1 s window would report P (0.1/tau) exp(1 - 0.1/tau) = 0.855 P.
+    """
+    t = np.arange(0, 4.45, 1e-4)
+    v_ref = np.cos(2 * math.pi * 0.5 * t)  # reversals at t = 0.5, 1.5, 2.5, 3.5 s
+    tau, peak, band = 0.15, 95.1, 5.0
+    err = np.zeros_like(t)
+    for tr in (0.5, 1.5, 2.5, 3.5):
+        s = np.clip(t - tr, 0.0, None)
+        err += np.where(t >= tr, peak * (s / tau) * np.exp(1 - s / tau), 0.0) * (t < tr + 0.99)
+    ref = np.sin(math.pi * t)
+    m = reversal_metrics(t, ref, ref - err, v_ref, band=band)
+    np.testing.assert_allclose(m["reversal_times_s"], [0.5, 1.5, 2.5, 3.5], atol=2e-4)
+    np.testing.assert_allclose(m["spikes"], peak, rtol=1e-6)
+    # each window ends where the decaying pulse re-enters the band: P x e^(1-x) = band, x = s / tau > 1
+    from scipy.optimize import brentq
+    x_back = brentq(lambda x: peak * x * math.exp(1 - x) - band, 1.0, 50.0)
+    np.testing.assert_allclose(m["windows_s"], x_back * tau, atol=2e-4)
+    assert all(w > 0.1 for w in m["windows_s"]) and m["band"] == band
+
+
+def test_reversal_window_stops_at_the_next_reversal_when_the_error_stays_out_of_band():
+    t = np.arange(0, 2.0, 1e-3)
+    v_ref = np.cos(2 * math.pi * t)  # reversals at 0.25, 0.75, 1.25, 1.75
+    err = 5.0 + 0.0 * t  # never back in the band
+    err[t > 0.7] = 7.0
+    m = reversal_metrics(t, np.zeros_like(t), -err, v_ref, band=1.0)
+    assert m["spikes"][0] == 7.0  # the larger error before the second reversal is part of the first window
+    np.testing.assert_allclose(m["windows_s"][:3], 0.499, atol=2e-3)
 
 
 def test_limit_cycle_amplitude_and_period():
