@@ -113,8 +113,12 @@ def assemble_open(k) -> tuple[list, list]:
     The spring pushes the worms apart against their axial supports only,
     z_A = -z_B = F_0 / (k_ax + 2 k_p), and each wheel/small gear rests where
     neither its worm mesh nor its gear mesh carries force: inside both
-    gaps, at the middle of their overlap (table at 0).  Raises
-    ``ValueError`` if the gaps do not overlap, i.e. no force-free state exists.
+    gaps, at the middle of their overlap (table at 0).  If the two gaps do not
+    overlap (a worm mesh without backlash and an STE larger than the gear
+    mesh's gap, as with the ``paper`` preset's 1.54 mm), no force-free state
+    exists: the wheel then starts midway between the two contact limits, with
+    both meshes deflected by the same small amount, and settles in the first
+    steps.
     """
     lay = k.layout
     chains = (lay.chain(0), lay.chain(1))
@@ -127,10 +131,6 @@ def assemble_open(k) -> tuple[list, list]:
             eps, _ = ste(k, mesh_phase(k, theta, 0.0)) if k.ste_harmonics else (0.0, 0.0)
             lo = max((eps - k.b) / k.r1, (z - k.b_w) / k.r_wh)
             hi = min((eps + k.b) / k.r1, (z + k.b_w) / k.r_wh)
-            if lo > hi:
-                raise ValueError("no assembly equilibrium found: the preload closes no consistent contact "
-                                 "and the gaps leave no force-free position; check preload.assemblyForce, "
-                                 "worm.axialStiffness, mesh.backlash and worm.backlash")
             theta = 0.5 * (lo + hi)
         x[position(chain.z)] = z
         x[position(chain.pinion)] = theta

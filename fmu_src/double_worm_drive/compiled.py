@@ -40,8 +40,10 @@ __all__ = ["KERNEL_CFLAGS", "KernelBuildError", "KernelLoadError", "KernelLibrar
 KERNEL_DIR = Path(__file__).resolve().parent / "kernel"
 KERNEL_SOURCES = ("drive_kernel.c", "drive_kernel.h")
 #: Flags the kernel is built with.  No contraction into fused multiply-adds and
-#: no fast-math: either would change results against the Python model.
-KERNEL_CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-fast-math")
+#: no fast-math: either would change results against the Python model.  No semantic
+#: interposition: the exported element functions may be inlined into each other.
+KERNEL_CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-fast-math",
+                 "-fno-semantic-interposition")
 
 # drive_status of drive_kernel.h
 _DOMAIN_ERROR, _OVERFLOW = 1, 2
@@ -236,7 +238,9 @@ class CompiledStepper:
         self._slip = (ctypes.c_double * generate.MAX_SLIPS)()
         self._inputs = (ctypes.c_double * 3)()
         self._y = (ctypes.c_double * len(VALUE_NAMES))()
-        self._absent = _absent_outputs(k)
+        absent = _absent_outputs(k)
+        self._zero_at = [i for i, name in enumerate(VALUE_NAMES) if name in absent]
+        self._int_at = [i for i, name in enumerate(VALUE_NAMES) if name in _INTEGER_OUTPUTS and name not in absent]
         self._e = ctypes.c_double()
         self._e_ref = ctypes.byref(self._e)
         self._advance = library.cdll.drive_advance
@@ -285,10 +289,12 @@ class CompiledStepper:
         status = self._outputs(self._k_ref, self._x, self._slip, self._inputs, self._y)
         if status != 0:
             _raise_math_error(status)
-        out = {}
-        for name, v in zip(VALUE_NAMES, self._y):
-            out[name] = 0 if name in self._absent else int(v) if name in _INTEGER_OUTPUTS else v
-        return out
+        values = self._y[:]
+        for i in self._int_at:
+            values[i] = int(values[i])
+        for i in self._zero_at:
+            values[i] = 0
+        return dict(zip(VALUE_NAMES, values))
 
     def energy(self, x, slip) -> float:
         """Kinetic plus elastic energy [J], as :func:`.equations.energy`."""

@@ -64,3 +64,17 @@ def test_out_of_range_draws_always_give_the_clean_error(spec, excess, below):
     with pytest.raises(ValueError) as info:
         DriveModel({spec.name: value})
     assert spec.name in str(info.value) and "allowed" in str(info.value)
+
+
+def test_gaps_that_do_not_overlap_still_assemble_and_settle():
+    """A weak preload, no worm backlash and the paper's 1.54 mm STE: no force-free position exists
+    (hypothesis found it).  The drive starts midway between the contact limits and stays finite."""
+    params = {"drive.mode": 1, "preset": "paper", "gear.pinionInertia": 0.25, "table.inertia": 5.0,
+              "mesh.backlash": 1.956575409494646e-05, "mesh.dampingRatio": 0.0, "mesh.energyConsistent": False,
+              "worm.leadAngle": 0.5, "worm.frictionCoefficient": 0.0, "worm.staticFrictionCoefficient": 0.0,
+              "worm.ratio": 10.0, "worm.meshStiffness": 5e7, "worm.axialStiffness": 5e6, "worm.backlash": 0.0,
+              "preload.assemblyForce": 102.0, "table.coulombTorque": 0.0, "table.staticTorque": 0.0}
+    model = DriveModel(params)
+    for _ in range(20):
+        model.advance(1e-3)
+    assert all(math.isfinite(v) for v in model.outputs().values())

@@ -161,13 +161,14 @@ def configurations(draw, mode, rigid, preloaded):
 
 
 def _model(params):
-    """The model at its preloaded assembly, or undeformed where the preload has no assembly equilibrium."""
+    """The model at its preloaded assembly; a drawn internal step beyond RK4's stability limit
+    (refused by the model) falls back to the automatic rule."""
     try:
         return DriveModel(params)
     except ValueError as exc:
-        if "no assembly equilibrium" not in str(exc):
+        if "stability limit" not in str(exc):
             raise
-        return DriveModel(params, assemble=False)
+        return DriveModel({**params, "solver.internalStep": 0.0})
 
 
 _torque = st.one_of(st.just(0.0), st.floats(-20.0, 20.0))

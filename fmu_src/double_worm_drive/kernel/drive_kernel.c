@@ -53,14 +53,15 @@
 
 /* --- CPython's math functions --------------------------------------------- */
 
-/* Compilers rewrite pow(x, 2.0) as x * x and fuse sin(a) and cos(a) into
- * one sincos(a) call unless told otherwise (-fno-builtin), and either can
- * change the last bit against CPython, which calls libm's sin, cos, exp
- * and pow one by one.  Calling libm through volatile pointers keeps every
- * call as written, whatever the optimisation flags. */
-static double (*volatile libm_sin)(double) = sin;
-static double (*volatile libm_cos)(double) = cos;
-static double (*volatile libm_exp)(double) = exp;
+/* Compilers rewrite pow(x, 2.0) as x * x, which can differ from CPython's
+ * float ** (libm pow) in the last bit: pow is called through a volatile
+ * pointer, so every call stays as written whatever the optimisation flags.
+ * sin, cos and exp are called directly: GCC may merge the sin/cos pair of
+ * angle_multiples() into one sincos() call, which on glibc gives the same
+ * bits as separate calls (the equality test checks it on every run). */
+#define libm_sin sin
+#define libm_cos cos
+#define libm_exp exp
 static double (*volatile libm_pow)(double, double) = pow;
 
 static void set_error(int *status, int error)

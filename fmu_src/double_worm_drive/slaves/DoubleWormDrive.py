@@ -84,6 +84,8 @@ class DoubleWormDrive(Fmi2Slave):
                 getter=self._calculated_getter(sig.name)))
         self._output_names = {var.value_reference: var.name for var in self.vars.values()
                               if isinstance(var, Real) and var.causality == Fmi2Causality.output}
+        self._contact_names = {var.value_reference: var.name for var in self.vars.values()
+                               if isinstance(var, Integer) and var.causality == Fmi2Causality.output}
 
     # --- guarded FMI accessors (pythonfmu's raise, which is fmi2Fatal) --------
     def _illegal(self, message: str):
@@ -121,7 +123,11 @@ class DoubleWormDrive(Fmi2Slave):
             return self._get(vrs, "Real", math.nan, float)
 
     def get_integer(self, vrs):
-        return self._get(vrs, "Integer", 0, int)
+        names, out = self._contact_names, self._outputs
+        try:
+            return [out[names[vr]] for vr in vrs]
+        except KeyError:
+            return self._get(vrs, "Integer", 0, int)
 
     def get_boolean(self, vrs):
         return self._get(vrs, "Boolean", False, bool)
@@ -216,11 +222,8 @@ class DoubleWormDrive(Fmi2Slave):
             self.log(f"doStep at t = {current_time!r} s refused: {self._error}", Fmi2Status.error)
             return False
         try:
-            for name, value in self._inputs.items():
-                if not math.isfinite(value):
-                    raise ValueError(f"input {name} = {value!r} is not finite at t = {current_time!r} s")
-            model.set_inputs(self._inputs["motorA.torque"], self._inputs["motorB.torque"],
-                             self._inputs["table.loadTorque"])
+            inputs = self._inputs
+            model.set_inputs(inputs["motorA.torque"], inputs["motorB.torque"], inputs["table.loadTorque"])
             model.advance(step_size)
             self._outputs = model.outputs()
         except (ValueError, DivergenceError) as exc:

@@ -1,0 +1,361 @@
+"""Native (plain C) FMI 2.0 co-simulation FMUs: a generic builder and ``PositionController.fmu``.
+
+The C sources live in ``double_worm_drive/native/``: ``fmi2_slave.h``/``.c``
+is the model-independent FMI plumbing, each model is one C file that
+defines ``fs_model_definition`` (see the header).  A model's variable table
+is never written by hand: it is generated here, at build time, from the
+Python interface it must match (``controller_interface.py`` for the
+controller) into a header shipped with the sources.
+
+:func:`build_native_fmu` is the generic part: it stages every source and
+generated header into ``sources/``, compiles that folder (so a header that
+is not shipped fails the build, not the user's rebuild) against the FMI 2.0
+headers that fmpy ships, and zips ``modelDescription.xml`` (with the C
+files listed in ``<SourceFiles>``), ``binaries/linux64/``, ``sources/`` and
+``documentation/``.  The GUID is derived from the content: every
+occurrence of :data:`GUID_PLACEHOLDER` in the model description and the
+generated headers becomes the same content hash.
+
+The FMI headers are not shipped in ``sources/``: they are not ours, and the
+FMI standard lets a tool rebuild with its own copy.  fmpy's
+``build_platform_binary`` does not need them there either: its
+``c-code/CMakeLists.txt`` puts its own folder, which holds them, on the
+include path.  (It compiles without ``-ffp-contract=off`` and without
+``-lm``; on x86-64 without ``-mfma`` GCC cannot contract, so the results
+stay bit-identical, and libm is already loaded into any host process.)
+
+Linux x86-64 only (``binaries/linux64``), with the system C compiler
+(``$CC`` or ``cc``).  Standard library only.
+
+Usage: ``python -m harness.cosim.native_build [OUT_DIR]``.
+"""
+from __future__ import annotations
+
+import ast
+import hashlib
+import html
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import uuid
+import zipfile
+from pathlib import Path
+from typing import Mapping, Sequence
+from xml.dom.minidom import parseString
+from xml.etree import ElementTree as ET
+
+import double_worm_drive
+from double_worm_drive import controller_interface as ci
+
+from harness.cosim.build import patch_model_description
+
+#: The C sources of the native FMUs (plumbing and models).
+NATIVE_SOURCES = Path(double_worm_drive.__file__).resolve().parent / "native"
+#: The model-independent plumbing every native FMU is built from.
+PLUMBING = (NATIVE_SOURCES / "fmi2_slave.h", NATIVE_SOURCES / "fmi2_slave.c")
+#: Replaced by the content-derived GUID in the model description and the generated headers.
+GUID_PLACEHOLDER = "@FMU_GUID@"
+#: Flags of every build; ``extra_cflags`` come after them.
+CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fvisibility=hidden", "-Wall", "-Wextra")
+#: FMI 2.0 platform folder of the binary.
+PLATFORM = "linux64"
+#: The pythonfmu slave whose description, author, version and license the native controller repeats.
+CONTROLLER_SLAVE = Path(double_worm_drive.__file__).resolve().parent / "slaves" / "PositionController.py"
+CONTROLLER_HEADER = "position_controller_variables.h"
+
+#: Zip entries get this fixed date, so that the same sources give the same archive.
+_ZIP_DATE = (2020, 1, 1, 0, 0, 0)
+
+
+def fmi_headers() -> Path:
+    """The folder of the FMI 2.0 headers that fmpy ships (``fmpy/c-code``)."""
+    try:
+        import fmpy
+    except ImportError:
+        raise RuntimeError("the native FMUs are compiled against the FMI 2.0 headers of fmpy: install fmpy") from None
+    folder = Path(fmpy.__file__).resolve().parent / "c-code"
+    headers = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+    missing = [h for h in headers if not (folder / h).is_file()]
+    if missing:
+        raise RuntimeError(f"fmpy {getattr(fmpy, '__version__', '?')} at {folder.parent} ships no FMI 2.0 headers "
+                           f"({', '.join(missing)} missing from {folder})")
+    return folder
+
+
+def log_categories() -> list[tuple[str, str]]:
+    """(name, description) of the plumbing's log categories, read from ``FS_LOG_CATEGORIES`` in fmi2_slave.h."""
+    text = PLUMBING[0].read_text()
+    found = re.findall(r'X\(\s*FS_LOG_\w+\s*,\s*"(\w+)"\s*,\s*"([^"]*)"\s*\)', text)
+    if not found:
+        raise RuntimeError(f"no FS_LOG_CATEGORIES found in {PLUMBING[0]}")
+    return found
+
+
+def content_guid(*parts: bytes) -> str:
+    """A GUID that changes whenever any of ``parts`` does."""
+    digest = hashlib.sha256()
+    for part in parts:
+        digest.update(len(part).to_bytes(8, "little") + part)
+    return "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=4)) + "}"
+
+
+def compile_shared_library(sources: Sequence[Path], output: Path, include_dirs: Sequence[Path] = (),
+                           extra_cflags: Sequence[str] = ()) -> Path:
+    """Compile ``sources`` into the shared library ``output`` with :data:`CFLAGS`, the FMI headers and -lm."""
+    cc = os.environ.get("CC", "cc")
+    output.parent.mkdir(parents=True, exist_ok=True)
+    command = [cc, *CFLAGS, *extra_cflags, *(f"-I{d}" for d in include_dirs), f"-I{fmi_headers()}",
+               *map(str, sources), "-o", str(output), "-lm"]
+    try:
+        result = subprocess.run(command, capture_output=True, text=True)
+    except FileNotFoundError:
+        raise RuntimeError(f"C compiler {cc!r} not found (set $CC)") from None
+    if result.returncode != 0:
+        raise RuntimeError(f"compilation failed ({' '.join(command)}):\n{result.stderr}")
+    return output
+
+
+def _with_source_files(model_description: str, model_identifier: str, c_files: Sequence[str]) -> str:
+    """The model description with ``<SourceFiles>`` of ``c_files`` under its CoSimulation element."""
+    root = ET.fromstring(model_description)
+    cosim = root.find("CoSimulation")
+    if cosim is None or cosim.get("modelIdentifier") != model_identifier:
+        raise ValueError(f"the model description has no CoSimulation element for {model_identifier!r}")
+    for old in cosim.findall("SourceFiles"):
+        cosim.remove(old)
+    files = ET.SubElement(cosim, "SourceFiles")
+    for name in c_files:
+        ET.SubElement(files, "File", name=name)
+    for node in root.iter():  # drop the indentation of earlier pretty-printing before printing once more
+        if node.text is not None and not node.text.strip():
+            node.text = None
+        if node.tail is not None and not node.tail.strip():
+            node.tail = None
+    return parseString(ET.tostring(root, encoding="UTF-8")).toprettyxml(indent="  ", encoding="UTF-8").decode()
+
+
+def build_native_fmu(target: Path, model_identifier: str, model_description: str, sources: Sequence[Path],
+                     include_dirs: Sequence[Path] = (), generated: Mapping[str, str] | None = None,
+                     documentation: str | None = None, extra_cflags: Sequence[str] = ()) -> Path:
+    """Compile and package a native FMI 2.0 co-simulation FMU at ``target``; return ``target``.
+
+    ``sources``: the C and header files of the FMU (file names unique); every
+    ``*.h`` in ``include_dirs`` is shipped too.  ``generated``: header name ->
+    text, written next to them.  ``model_description``: the XML with
+    :data:`GUID_PLACEHOLDER` as its guid; ``<SourceFiles>`` is filled in here.
+    ``documentation``: the HTML of ``documentation/index.html``.
+    """
+    if sys.platform != "linux":
+        raise RuntimeError(f"native FMUs are built for {PLATFORM} only, not {sys.platform}")
+    if GUID_PLACEHOLDER not in model_description:
+        raise ValueError(f"the model description must carry guid={GUID_PLACEHOLDER!r}")
+    generated = dict(generated or {})
+    files: dict[str, bytes] = {}
+    for path in [*map(Path, sources), *(h for d in include_dirs for h in sorted(Path(d).glob("*.h")))]:
+        data = path.read_bytes()
+        if files.get(path.name, data) != data:
+            raise ValueError(f"two different source files named {path.name}")
+        files[path.name] = data
+    for name, text in generated.items():
+        if name in files:
+            raise ValueError(f"generated header {name} clashes with a source file")
+        files[name] = text.encode()
+    c_files = sorted(n for n in files if n.endswith(".c"))
+    if not c_files:
+        raise ValueError("no C source file given")
+
+    description = _with_source_files(model_description, model_identifier, c_files)
+    guid = content_guid(description.encode(), *(n.encode() + b"\0" + files[n] for n in sorted(files)))
+    description = description.replace(GUID_PLACEHOLDER, guid)
+    for name in generated:
+        files[name] = files[name].replace(GUID_PLACEHOLDER.encode(), guid.encode())
+    if documentation is None:
+        documentation = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(model_identifier)}"
+                         f"</title></head><body><h1>{html.escape(model_identifier)}</h1><p>Native FMI 2.0 "
+                         f"co-simulation FMU.</p></body></html>")
+
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="native_fmu_") as tmp:
+        staged = Path(tmp) / "sources"
+        staged.mkdir()
+        for name, data in files.items():
+            (staged / name).write_bytes(data)
+        binary = compile_shared_library([staged / n for n in c_files],
+                                        Path(tmp) / "binaries" / PLATFORM / f"{model_identifier}.so",
+                                        extra_cflags=extra_cflags)
+        entries = [("modelDescription.xml", description.encode()),
+                   (f"binaries/{PLATFORM}/{binary.name}", binary.read_bytes()),
+                   *((f"sources/{n}", files[n]) for n in sorted(files)),
+                   ("documentation/index.html", documentation.encode())]
+        with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as z:
+            for name, data in entries:
+                info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
+                info.compress_type = zipfile.ZIP_DEFLATED
+                info.external_attr = 0o644 << 16
+                z.writestr(info, data)
+    return target
+
+
+# --- PositionController ----------------------------------------------------------------------------
+
+def _c_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _c_comment(text: str) -> str:
+    return text.replace("*/", "* /")
+
+
+def controller_variables() -> list[dict]:
+    """The controller FMU's variables in value-reference order (pythonfmu's registration order from 0)."""
+    rows = []
+    for name, kind, unit, default, (lo, hi), desc in ci.PARAMETERS:
+        rows.append(dict(name=name, type=kind, causality="parameter", variability="fixed", unit=unit, start=default,
+                         min=lo, max=hi, exclusive=name in ci.STRICT_POSITIVE, description=f"[{unit}] {desc}"))
+    for name, unit, desc in ci.INPUTS:
+        rows.append(dict(name=name, type="Real", causality="input", variability="continuous", unit=unit, start=0.0,
+                         min=None, max=None, exclusive=False, description=f"[{unit}] {desc}"))
+    for name, unit, desc in ci.OUTPUTS:
+        rows.append(dict(name=name, type="Real", causality="output", variability="continuous", unit=unit, start=None,
+                         min=None, max=None, exclusive=False, description=f"[{unit}] {desc}"))
+    for vr, row in enumerate(rows):
+        row["vr"] = vr
+        row["field"] = row["name"].replace(".", "_")
+        if not re.fullmatch(r"[A-Za-z_]\w*", row["field"]):
+            raise ValueError(f"variable name {row['name']!r} gives no C identifier")
+    if len({r["field"] for r in rows}) != len(rows):
+        raise ValueError("two controller variables map to the same C field")
+    return rows
+
+
+def controller_header(guid: str = GUID_PLACEHOLDER) -> str:
+    """Text of ``position_controller_variables.h``: the values struct and the fs_variable table."""
+    ctype = {"Real": "fmi2Real", "Integer": "fmi2Integer"}
+    enum = {"Real": "FS_REAL", "Integer": "FS_INTEGER", "parameter": "FS_PARAMETER", "input": "FS_INPUT",
+            "output": "FS_OUTPUT", "fixed": "FS_FIXED", "continuous": "FS_CONTINUOUS"}
+    rows = controller_variables()
+    lines = ["/* Generated by harness/cosim/native_build.py from double_worm_drive/controller_interface.py:",
+             " * do not edit.  The variables of PositionController.fmu, in value-reference order. */",
+             "#ifndef POSITION_CONTROLLER_VARIABLES_H", "#define POSITION_CONTROLLER_VARIABLES_H", "",
+             "#include <stddef.h>", '#include "fmi2_slave.h"', "",
+             '#define PC_MODEL_IDENTIFIER "PositionController"', f"#define PC_GUID {_c_string(guid)}",
+             f"#define PC_N_VARIABLES {len(rows)}", "", "typedef struct {"]
+    for r in rows:
+        lines.append(f"    {ctype[r['type']]} {r['field']}; /* {r['vr']}: {r['causality']} "
+                     f"{_c_comment(r['description'])} */")
+    lines += ["} pc_values;", "", "static const fs_variable pc_variables[PC_N_VARIABLES] = {"]
+    for r in rows:
+        flags = [f for f, on in (("FS_HAS_MIN", r["min"] is not None), ("FS_HAS_MAX", r["max"] is not None),
+                                 ("FS_MIN_EXCLUSIVE", r["exclusive"])) if on]
+        fields = [f".vr = {r['vr']}", f".name = {_c_string(r['name'])}", f".type = {enum[r['type']]}",
+                  f".causality = {enum[r['causality']]}", f".variability = {enum[r['variability']]}",
+                  f".unit = {_c_string(r['unit'])}", f".offset = offsetof(pc_values, {r['field']})"]
+        if r["start"] is not None:
+            fields.append(f".start = {float(r['start'])!r}")
+        if flags:
+            fields.append(f".range = {' | '.join(flags)}")
+        for key in ("min", "max"):
+            if r[key] is not None:
+                fields.append(f".{key} = {float(r[key])!r}")
+        lines.append("    {" + ", ".join(fields) + "},")
+    lines += ["};", "", "#endif", ""]
+    return "\n".join(lines)
+
+
+def _slave_attributes(path: Path) -> dict[str, str]:
+    """The string class attributes (description, author, ...) of a pythonfmu slave, read without importing it."""
+    tree = ast.parse(path.read_text())
+    for node in tree.body:
+        if isinstance(node, ast.ClassDef):
+            return {t.id: ast.literal_eval(item.value) for item in node.body if isinstance(item, ast.Assign)
+                    for t in item.targets if isinstance(t, ast.Name) and isinstance(item.value, (ast.Constant,))}
+    return {}
+
+
+def _controller_meta() -> dict[str, dict]:
+    """Unit, min and max by variable name, for :func:`harness.cosim.build.patch_model_description`."""
+    meta = {}
+    for r in controller_variables():
+        entry = {"unit": r["unit"]}
+        entry.update({k: r[k] for k in ("min", "max") if r[k] is not None})
+        meta[r["name"]] = entry
+    return meta
+
+
+def controller_model_description() -> str:
+    """modelDescription.xml of the native controller with guid :data:`GUID_PLACEHOLDER` (SourceFiles: the builder)."""
+    attrs = _slave_attributes(CONTROLLER_SLAVE)
+    root = ET.Element("fmiModelDescription", {
+        "fmiVersion": "2.0", "modelName": "PositionController", "guid": GUID_PLACEHOLDER,
+        "description": attrs.get("description", "Position controller of the double worm-gear rotary table"),
+        "author": attrs.get("author", ""), "version": attrs.get("version", ""), "license": attrs.get("license", ""),
+        "generationTool": "double_worm_drive harness.cosim.native_build (plain C, no Python)",
+        "variableNamingConvention": "structured", "numberOfEventIndicators": "0"})
+    ET.SubElement(root, "CoSimulation", {
+        "modelIdentifier": "PositionController", "needsExecutionTool": "false",
+        "canHandleVariableCommunicationStepSize": "true", "canInterpolateInputs": "false",
+        "maxOutputDerivativeOrder": "0", "canRunAsynchronuously": "false",
+        "canBeInstantiatedOnlyOncePerProcess": "false", "canNotUseMemoryManagementFunctions": "false",
+        "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true", "providesDirectionalDerivative": "false"})
+    categories = ET.SubElement(root, "LogCategories")
+    for name, text in log_categories():
+        ET.SubElement(categories, "Category", name=name, description=text)
+    variables = ET.SubElement(root, "ModelVariables")
+    outputs = []
+    for index, r in enumerate(controller_variables(), start=1):
+        sv = ET.SubElement(variables, "ScalarVariable", {
+            "name": r["name"], "valueReference": str(r["vr"]), "description": r["description"],
+            "causality": r["causality"], "variability": r["variability"],
+            **({"initial": "calculated"} if r["causality"] == "output" else {})})
+        typ = ET.SubElement(sv, r["type"])
+        if r["start"] is not None:
+            typ.set("start", repr(float(r["start"])) if r["type"] == "Real" else str(int(r["start"])))
+        if r["causality"] == "output":
+            outputs.append(index)
+    structure = ET.SubElement(root, "ModelStructure")
+    out = ET.SubElement(structure, "Outputs")
+    for index in outputs:
+        ET.SubElement(out, "Unknown", index=str(index))
+    patched = patch_model_description(ET.tostring(root, encoding="UTF-8"), _controller_meta(), feedthrough=False)
+    return patched.decode("utf-8")
+
+
+def controller_documentation() -> str:
+    """documentation/index.html of the native controller: what it is and its variables."""
+    rows = "".join(
+        f"<tr><td>{r['vr']}</td><td>{html.escape(r['name'])}</td><td>{r['causality']}</td><td>{r['type']}</td>"
+        f"<td>{html.escape(r['unit'])}</td><td>{'' if r['start'] is None else html.escape(repr(r['start']))}</td>"
+        f"<td>{html.escape(r['description'])}</td></tr>" for r in controller_variables())
+    return ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>PositionController</title></head><body>"
+            "<h1>PositionController FMU (native)</h1><p>Position controller of the double worm-gear rotary table, "
+            "FMI 2.0 co-simulation, in plain C (no Python needed): quantised encoder feedback, discrete PID or "
+            "P-PI cascade (Tustin) with saturation and anti-windup, and the torque-distribution law. It samples "
+            "its inputs at the start of each communication step and publishes the torques at its end (one "
+            "sample of delay, no direct feedthrough); the outputs are 0 before the first step. The "
+            "communication step must equal controller.sampleTime. Out-of-range parameters and non-finite "
+            "inputs are refused when set (fmi2Error, with a message naming the variable). The C sources are "
+            "in sources/; rebuild them against the FMI 2.0 headers.</p><table border='1'><tr><th>value "
+            "reference</th><th>name</th><th>causality</th><th>type</th><th>unit</th><th>start</th>"
+            "<th>meaning</th></tr>" + rows + "</table></body></html>")
+
+
+def build_native_controller(out_dir: Path, extra_cflags: Sequence[str] = ()) -> Path:
+    """Build ``out_dir/PositionController.fmu``, the controller in plain C; return its path."""
+    return build_native_fmu(Path(out_dir) / "PositionController.fmu", "PositionController",
+                            controller_model_description(),
+                            [*PLUMBING, NATIVE_SOURCES / "position_controller.c"],
+                            generated={CONTROLLER_HEADER: controller_header()},
+                            documentation=controller_documentation(), extra_cflags=extra_cflags)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    print(build_native_controller(Path(argv[0]) if argv else Path("dist")))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
