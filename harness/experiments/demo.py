@@ -40,15 +40,34 @@ def load_profile(t: float, amplitude: float) -> float:
     return start + (end - start) * (0.5 - 0.5 * math.cos(math.pi * tau / RAMP))
 
 
+#: Table bearing without friction: the stiffness of the drive alone, without the bearing's hysteresis.
+NO_BEARING_FRICTION = {"table.coulombTorque": 0.0, "table.staticTorque": 0.0, "table.viscousDamping": 0.0}
+
+
+def _secant_stiffness(data, at_plus, at_minus, amplitude: float) -> float:
+    """2 T / (angle at +T - angle at -T) [N.m/arcsec]."""
+    swing = data["table.angle"][at_plus].mean() - data["table.angle"][at_minus].mean()
+    return 2 * amplitude / (swing * ARCSEC_PER_RAD)
+
+
 def run_demo(fmu_path: str | Path) -> list[dict]:
-    """Run every case; return one dict of measured figures per case."""
+    """Run every case; return one dict of measured figures per case.
+
+    ``stiffness_Nm_per_arcsec`` is the secant 2T / (theta(+T) - theta(-T)) with the
+    table bearing's friction (its Coulomb torque shifts both plateaus, so it reads
+    stiffer than the drive); ``stiffness_without_bearing_friction_Nm_per_arcsec`` is
+    the same load case with that friction off: the drive's own stiffness.
+    """
     seg = RAMP + HOLD
     stop = 4 * seg
     results = []
     with Master(fmu_path) as master:
         for label, params, amplitude in CASES:
-            data = master.run(stop, STEP, lambda t, y, a=amplitude: {"table.loadTorque": load_profile(t, a)},
-                              parameters=params)
+            def load(t, y, a=amplitude):
+                return {"table.loadTorque": load_profile(t, a)}
+
+            data = master.run(stop, STEP, load, parameters=params)
+            bare = master.run(stop, STEP, load, parameters={**params, **NO_BEARING_FRICTION})
             t = data["time"]
             after_plus = (t > 2 * seg - HOLD / 2) & (t <= 2 * seg)
             after_minus = t > 4 * seg - HOLD / 2
@@ -59,8 +78,9 @@ def run_demo(fmu_path: str | Path) -> list[dict]:
                 "case": label,
                 "load_amplitude_Nm": amplitude,
                 "lost_motion_arcsec": lost * ARCSEC_PER_RAD,
-                "stiffness_Nm_per_arcsec": 2 * amplitude / (
-                    (data["table.angle"][at_plus].mean() - data["table.angle"][at_minus].mean()) * ARCSEC_PER_RAD),
+                "stiffness_Nm_per_arcsec": _secant_stiffness(data, at_plus, at_minus, amplitude),
+                "stiffness_without_bearing_friction_Nm_per_arcsec": _secant_stiffness(bare, at_plus, at_minus,
+                                                                                      amplitude),
                 "meshA_contact_at_plus_minus": (int(data["meshA.contact"][at_plus][-1]),
                                                 int(data["meshA.contact"][at_minus][-1])),
                 "meshB_contact_at_plus_minus": (int(data["meshB.contact"][at_plus][-1]),
@@ -72,10 +92,12 @@ def run_demo(fmu_path: str | Path) -> list[dict]:
 
 def format_results(results: list[dict]) -> str:
     """A short plain-text table of the demo results."""
-    lines = [f"{'case':42s} {'load':>7s} {'lost motion':>12s} {'stiffness':>13s}  contacts A/B at +T, -T",
-             f"{'':42s} {'[N.m]':>7s} {'[arcsec]':>12s} {'[N.m/arcsec]':>13s}"]
+    lines = [f"{'case':42s} {'load':>7s} {'lost motion':>12s} {'stiffness':>13s} {'w/o bearing':>12s}"
+             "  contacts A/B at +T, -T",
+             f"{'':42s} {'[N.m]':>7s} {'[arcsec]':>12s} {'[N.m/arcsec]':>13s} {'friction':>12s}"]
     for r in results:
         a, b = r["meshA_contact_at_plus_minus"], r["meshB_contact_at_plus_minus"]
         lines.append(f"{r['case']:42s} {r['load_amplitude_Nm']:7.0f} {r['lost_motion_arcsec']:12.3f} "
-                     f"{r['stiffness_Nm_per_arcsec']:13.1f}  A {a[0]:+d}/{a[1]:+d}  B {b[0]:+d}/{b[1]:+d}")
+                     f"{r['stiffness_Nm_per_arcsec']:13.1f} {r['stiffness_without_bearing_friction_Nm_per_arcsec']:12.2f}"
+                     f"  A {a[0]:+d}/{a[1]:+d}  B {b[0]:+d}/{b[1]:+d}")
     return "\n".join(lines)

@@ -71,7 +71,7 @@ def test_double_drive_semi_closed_iso_reversal_is_the_windup_alone(master):
     windup = t_s * chain_compliance(config.plant) * ARCSEC
     assert abs(result["B"]) == pytest.approx(windup, rel=0.05)
     # no gap is open while the positions are held (the rapid traverses at the torque limit,
-    # 2 x 10 N.m through 240:1, do exceed the 1185 N.m the preload holds, and the chains then
+    # 2 x 10 N.m through 240:1, do exceed the 1237 N.m the preload holds, and the chains then
     # bear on one flank until the move ends: docs/results.md)
     t = rec["time"]
     moving = np.abs(np.gradient(rec["reference"], t)) > 0
