@@ -1,0 +1,1866 @@
+/* drive_setup.c: native setup of the double worm-gear anti-backlash drive.
+ *
+ * This file follows parameters.py (validate, ParamSpec.check and
+ * range_text), presets.py, constants.py (drive_constants), linalg.py,
+ * linearisation.py (stiffness_matrix, natural_frequencies), integrator.py
+ * (automatic_step, stable_step_limit), assembly.py, model.py
+ * (DriveModel.__init__) and signals.py (calculated_values) of the
+ * double_worm_drive package line for line and must change with them: same
+ * function names (constants.drive_constants is drive_constants_of() here,
+ * because drive_constants is the struct's type name), the same operation
+ * order, the same messages.  The pure-Python model is the specification;
+ * this translation reproduces it bit for bit
+ * (tests/double_worm_drive/test_claim_setup_equality.py), with the rules
+ * of drive_kernel.c:
+ *
+ *   - every expression keeps the Python evaluation order and nothing is
+ *     factored out, reassociated or precomputed differently;
+ *   - x ** 2 is float_pow2() (libm pow, as CPython's float ** calls it),
+ *     math.sin/cos/tan/sqrt are the libm functions called one by one, abs
+ *     is fabs, max(a, b) and min(a, b) are py_max() and py_min() (Python
+ *     keeps the first argument unless the second is strictly larger or
+ *     smaller), sorted() is a stable ascending sort on <, math.ceil is ceil;
+ *   - a Python exception is a setup_error holding the first error raised
+ *     (Python stops there; the C code may compute on, but the first error
+ *     is the one reported, with Python's exception text);
+ *   - a Python / is fdiv() (ZeroDivisionError on a zero divisor), except
+ *     where the divisor is a non-zero literal or a validated positive
+ *     parameter, as in drive_kernel.c.
+ *
+ * Python values keep their type (drive_value): an int, a bool or a float
+ * prints in a message as Python's repr prints it, and is a double in the
+ * arithmetic.  That is exact where Python computes with ints instead (a
+ * parameter given as a Python int) as long as the ints involved stay below
+ * 2^53, which every validated Integer parameter does.  Known differences,
+ * none reachable through an FMU's typed setters:
+ *
+ *   - a numeric parameter holding a string that float() accepts passes
+ *     validation as in Python, but drive_setup() then refuses it
+ *     (DRIVE_SETUP_UNSUPPORTED); Python raises a TypeError where it first
+ *     computes with it, or ignores it if it never does;
+ *   - float() of a string here knows ASCII only: Python also accepts
+ *     Unicode digits and spaces;
+ *   - repr() of a string escapes ASCII and Latin-1 exactly as Python; other
+ *     code points are copied unescaped (Python escapes the non-printable
+ *     ones, e.g. U+2028);
+ *   - sorted() of eigenvalues that include a NaN may order them unlike
+ *     Python's timsort (the setup is then meaningless anyway);
+ *   - sum() is Python 3.11's, left to right (as in drive_kernel.c's
+ *     energy()); Python 3.12 compensates the rounding of float sums, so
+ *     there the eigenvalue stopping rule, the back-substitution and what
+ *     follows from them agree to about 1e-12 relative, not bit for bit;
+ *   - Python ints are C ints here (drive_setup_set_integer), and strings
+ *     cannot hold a NUL character nor exceed DRIVE_SETUP_STRING_MAX - 1
+ *     bytes (an FMI string cannot either).
+ *
+ * The assembly solve needs equations.derivatives with friction_override,
+ * which drive_kernel.c's derivatives() does not take:
+ * derivatives_friction_override() below is that branch of
+ * equations.derivatives, line for line, on the kernel's element functions.
+ */
+#include <errno.h>
+#include <float.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "drive_setup.h"
+
+/* CPython computes float arithmetic in IEEE double; x87 extended precision
+ * (FLT_EVAL_METHOD 2) rounds intermediates differently. */
+#if FLT_EVAL_METHOD != 0
+#error "drive_setup.c needs double expressions evaluated in double precision (SSE2 on x86)"
+#endif
+#ifdef __FAST_MATH__
+#error "drive_setup.c must not be compiled with -ffast-math"
+#endif
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#endif
+
+/* The calculated values written below come from signals.CALCULATED; a new or
+ * removed one must be handled in drive_setup_calculated() as well. */
+#if DRIVE_N_CALCULATED != 13
+#error "signals.CALCULATED changed: update drive_setup_calculated() in drive_setup.c"
+#endif
+
+/* math.pi */
+#define PI 3.141592653589793
+/* layout.TABLE */
+#define TABLE 0
+
+/* --- CPython's math functions --------------------------------------------- */
+
+/* libm through volatile pointers, so that the compiler neither rewrites
+ * pow(x, 2.0) as x * x nor merges sin and cos into sincos: every call is
+ * the separate libm call CPython makes.  (drive_kernel.c calls sin, cos and
+ * exp directly for speed, and checks that glibc's sincos gives the same
+ * bits; the setup runs once and need not rely on that.) */
+static double (*const volatile libm_sin)(double) = sin;
+static double (*const volatile libm_cos)(double) = cos;
+static double (*const volatile libm_tan)(double) = tan;
+static double (*const volatile libm_sqrt)(double) = sqrt;
+static double (*const volatile libm_pow)(double, double) = pow;
+
+/* A Python exception: the first one raised, with the text str(exception). */
+typedef struct setup_error {
+    int status;        /* drive_setup_status; DRIVE_SETUP_OK: none raised */
+    const char *text;  /* str() of the exception */
+} setup_error;
+
+static const char DOMAIN_ERROR_TEXT[] = "math domain error";
+/* float ** raises OverflowError(errno, strerror(errno)), whose str() is the repr of that tuple:
+ * "(34, 'Numerical result out of range')" with glibc; report() writes it from this marker. */
+static const char POW_OVERFLOW_TEXT[] = "(ERANGE, strerror(ERANGE))";
+static const char ZERO_DIVISION_TEXT[] = "float division by zero";
+static const char SINGULAR_TEXT[] = "singular linear system";
+
+static void raise_error(setup_error *err, int status, const char *text)
+{
+    if (err->status == DRIVE_SETUP_OK) {
+        err->status = status;
+        err->text = text;
+    }
+}
+
+/* math.sin/cos/tan raise ValueError where libm returns NaN for a non-NaN
+ * argument (an infinite one). */
+static double math_sin(double x, setup_error *err)
+{
+    double r = libm_sin(x);
+    if (isnan(r) && !isnan(x))
+        raise_error(err, DRIVE_SETUP_VALUE_ERROR, DOMAIN_ERROR_TEXT);
+    return r;
+}
+
+static double math_cos(double x, setup_error *err)
+{
+    double r = libm_cos(x);
+    if (isnan(r) && !isnan(x))
+        raise_error(err, DRIVE_SETUP_VALUE_ERROR, DOMAIN_ERROR_TEXT);
+    return r;
+}
+
+static double math_tan(double x, setup_error *err)
+{
+    double r = libm_tan(x);
+    if (isnan(r) && !isnan(x))
+        raise_error(err, DRIVE_SETUP_VALUE_ERROR, DOMAIN_ERROR_TEXT);
+    return r;
+}
+
+/* math.sqrt: ValueError below zero (-0.0 is fine). */
+static double math_sqrt(double x, setup_error *err)
+{
+    if (x < 0.0)
+        raise_error(err, DRIVE_SETUP_VALUE_ERROR, DOMAIN_ERROR_TEXT);
+    return libm_sqrt(x);
+}
+
+/* math.ceil of a float: an int, so OverflowError for an infinity and
+ * ValueError for NaN; the int is exact, so its float is ceil(x). */
+static double math_ceil(double x, setup_error *err)
+{
+    if (isinf(x))
+        raise_error(err, DRIVE_SETUP_OVERFLOW_ERROR, "cannot convert float infinity to integer");
+    else if (isnan(x))
+        raise_error(err, DRIVE_SETUP_VALUE_ERROR, "cannot convert float NaN to integer");
+    return ceil(x);
+}
+
+/* x ** 2 for a float x, as CPython 3.11's float_pow (drive_kernel.c's
+ * float_pow2): the special values without libm, then pow(|x|, 2), and
+ * OverflowError when errno reports a range error on a non-zero result. */
+static double float_pow2(double x, setup_error *err)
+{
+    double r;
+    if (isnan(x))
+        return x;
+    if (isinf(x))
+        return fabs(x);
+    if (x == 0.0)
+        return 0.0;
+    if (x < 0.0)
+        x = -x;
+    if (x == 1.0)
+        return 1.0;
+    errno = 0;
+    r = libm_pow(x, 2.0);
+    if (errno == 0) {
+        if (r == HUGE_VAL || r == -HUGE_VAL)
+            errno = ERANGE;
+    } else if (errno == ERANGE && r == 0.0) {
+        errno = 0;
+    }
+    if (errno != 0)
+        raise_error(err, DRIVE_SETUP_OVERFLOW_ERROR, POW_OVERFLOW_TEXT);
+    return r;
+}
+
+/* a / b for floats: ZeroDivisionError on b == 0. */
+static double fdiv(double a, double b, setup_error *err)
+{
+    if (b == 0.0) {
+        raise_error(err, DRIVE_SETUP_ZERO_DIVISION_ERROR, ZERO_DIVISION_TEXT);
+        return a * b;  /* never used: Python has raised */
+    }
+    return a / b;
+}
+
+/* max(a, b) and min(a, b) of two floats: the first unless the second is strictly beyond it. */
+static double py_max(double a, double b)
+{
+    return b > a ? b : a;
+}
+
+static double py_min(double a, double b)
+{
+    return b < a ? b : a;
+}
+
+/* --- text: a message into the caller's buffer ------------------------------------ */
+
+/* Appends truncate silently; len counts the full text. */
+typedef struct text {
+    char *buf;
+    size_t size;
+    size_t len;
+} text;
+
+static void text_init(text *t, char *buf, size_t size)
+{
+    t->buf = buf;
+    t->size = buf != NULL ? size : 0;
+    t->len = 0;
+    if (t->size > 0)
+        buf[0] = '\0';
+}
+
+static void put_char(text *t, char c)
+{
+    if (t->len + 1 < t->size) {
+        t->buf[t->len] = c;
+        t->buf[t->len + 1] = '\0';
+    }
+    t->len++;
+}
+
+static void put(text *t, const char *s)
+{
+    while (*s != '\0')
+        put_char(t, *s++);
+}
+
+static void put_int(text *t, long long v)
+{
+    char buf[32];
+    snprintf(buf, sizeof buf, "%lld", v);
+    put(t, buf);
+}
+
+/* --- Python's repr and format -------------------------------------------------------- */
+
+static int is_digit(char c)
+{
+    return c >= '0' && c <= '9';
+}
+
+/* The decimal 0.d1 d2 ... dn x 10^decpt as a double: strtod is correctly
+ * rounded, and the text has no radix character, so the locale does not matter. */
+static double decimal_value(const char *digits, int n, int decpt)
+{
+    char buf[48];
+    memcpy(buf, digits, (size_t)n);
+    snprintf(buf + n, sizeof buf - (size_t)n, "e%d", decpt - n);
+    return strtod(buf, NULL);
+}
+
+/* The digits of printf's "%.{precision}e" of x (correctly rounded) and the decimal-point position. */
+static int e_digits(double x, int precision, char *digits, int *decpt)
+{
+    char buf[64];
+    const char *s;
+    int n = 0;
+    snprintf(buf, sizeof buf, "%.*e", precision, x);
+    for (s = buf; *s != '\0' && *s != 'e'; ++s)
+        if (is_digit(*s))  /* skips the locale's radix character */
+            digits[n++] = *s;
+    *decpt = (*s == 'e' ? (int)strtol(s + 1, NULL, 10) : 0) + 1;
+    return n;
+}
+
+/* The next n-digit decimal above 0.d1..dn x 10^decpt. */
+static void increment_digits(char *digits, int n, int *decpt)
+{
+    int i = n - 1;
+    while (i >= 0 && digits[i] == '9')
+        digits[i--] = '0';
+    if (i >= 0) {
+        digits[i]++;
+    } else {
+        digits[0] = '1';
+        *decpt += 1;
+    }
+}
+
+/* Shortest digits that read back as x > 0 (finite), as CPython's repr
+ * (dtoa mode 0): "%.{p-1}e" for p = 1 .. 17, the first that round-trips.
+ * For a power of two the gap to the next double below is half the gap
+ * above, and the correctly rounded p digits may lie below, outside it,
+ * while the next p-digit decimal above still reads back as x: dtoa
+ * returns that one, and so does this. */
+static int shortest_digits(double x, char *digits, int *decpt)
+{
+    int p, n = 0, exponent;
+    const int asymmetric = frexp(x, &exponent) == 0.5 && x > DBL_MIN;
+    for (p = 1; p <= 17; ++p) {
+        n = e_digits(x, p - 1, digits, decpt);
+        if (decimal_value(digits, n, *decpt) == x)
+            break;
+        if (asymmetric) {
+            increment_digits(digits, n, decpt);
+            if (decimal_value(digits, n, *decpt) == x)
+                break;
+        }
+    }
+    while (n > 1 && digits[n - 1] == '0')
+        --n;
+    return n;
+}
+
+/* repr(x) of a float: the shortest round-trip digits, positional for a
+ * decimal exponent in [-4, 16), else scientific with a two-digit exponent;
+ * '.0' after an integral positional value. */
+static void put_float_repr(text *t, double x)
+{
+    char digits[24];
+    int n, decpt, i;
+    if (isnan(x)) {
+        put(t, "nan");
+        return;
+    }
+    if (isinf(x)) {
+        put(t, x > 0.0 ? "inf" : "-inf");
+        return;
+    }
+    if (signbit(x))
+        put_char(t, '-');
+    x = fabs(x);
+    if (x == 0.0) {
+        put(t, "0.0");
+        return;
+    }
+    n = shortest_digits(x, digits, &decpt);
+    if (decpt <= -4 || decpt > 16) {
+        int e = decpt - 1;
+        put_char(t, digits[0]);
+        if (n > 1) {
+            put_char(t, '.');
+            for (i = 1; i < n; ++i)
+                put_char(t, digits[i]);
+        }
+        put_char(t, 'e');
+        put_char(t, e < 0 ? '-' : '+');
+        if (e < 0)
+            e = -e;
+        if (e < 10)
+            put_char(t, '0');
+        put_int(t, e);
+    } else if (decpt <= 0) {
+        put(t, "0.");
+        for (i = 0; i < -decpt; ++i)
+            put_char(t, '0');
+        for (i = 0; i < n; ++i)
+            put_char(t, digits[i]);
+    } else if (decpt < n) {
+        for (i = 0; i < n; ++i) {
+            if (i == decpt)
+                put_char(t, '.');
+            put_char(t, digits[i]);
+        }
+    } else {
+        for (i = 0; i < n; ++i)
+            put_char(t, digits[i]);
+        for (i = n; i < decpt; ++i)
+            put_char(t, '0');
+        put(t, ".0");
+    }
+}
+
+size_t drive_setup_float_repr(double x, char *out, size_t n)
+{
+    text t;
+    text_init(&t, out, n);
+    put_float_repr(&t, x);
+    return t.len;
+}
+
+/* f"{x:.{precision}g}": printf's %g (the same rules and correct rounding),
+ * but 'nan' whatever its sign, and '.' whatever the locale's radix. */
+static void put_format_g(text *t, double x, int precision)
+{
+    char buf[64];
+    const char *s;
+    if (isnan(x)) {
+        put(t, "nan");
+        return;
+    }
+    snprintf(buf, sizeof buf, "%.*g", precision, x);
+    for (s = buf; *s != '\0'; ++s) {
+        if (is_digit(*s) || *s == '-' || *s == '+' || (*s >= 'a' && *s <= 'z')) {
+            put_char(t, *s);
+        } else {
+            put_char(t, '.');
+            while (s[1] != '\0' && !is_digit(s[1]) && s[1] != 'e')
+                ++s;
+        }
+    }
+}
+
+static void put_hex_escape(text *t, unsigned long ch)
+{
+    static const char hex[] = "0123456789abcdef";
+    put_char(t, '\\');
+    put_char(t, 'x');
+    put_char(t, hex[(ch >> 4) & 0xf]);
+    put_char(t, hex[ch & 0xf]);
+}
+
+/* repr(s) of a str (UTF-8): single quotes unless s holds ' and no ",
+ * backslash escapes for the quote, \\, \t, \n, \r, \xNN for the other
+ * controls and the non-printable Latin-1 characters (U+0080..U+00A0,
+ * U+00AD); other characters as they are. */
+static void put_string_repr(text *t, const char *s)
+{
+    const char quote = (strchr(s, '\'') != NULL && strchr(s, '"') == NULL) ? '"' : '\'';
+    const unsigned char *u = (const unsigned char *)s;
+    put_char(t, quote);
+    while (*u != '\0') {
+        unsigned long ch = *u;
+        size_t len = 1, i;
+        if (ch >= 0xc0 && ch < 0xe0 && (u[1] & 0xc0) == 0x80) {
+            ch = ((ch & 0x1f) << 6) | (u[1] & 0x3f);
+            len = 2;
+        } else if (ch >= 0xe0 && ch < 0xf0 && (u[1] & 0xc0) == 0x80 && (u[2] & 0xc0) == 0x80) {
+            len = 3;
+        } else if (ch >= 0xf0 && (u[1] & 0xc0) == 0x80 && (u[2] & 0xc0) == 0x80 && (u[3] & 0xc0) == 0x80) {
+            len = 4;
+        }
+        if (len == 1 && (ch == (unsigned char)quote || ch == '\\')) {
+            put_char(t, '\\');
+            put_char(t, (char)ch);
+        } else if (len == 1 && ch == '\t') {
+            put(t, "\\t");
+        } else if (len == 1 && ch == '\n') {
+            put(t, "\\n");
+        } else if (len == 1 && ch == '\r') {
+            put(t, "\\r");
+        } else if (len == 1 && (ch < 0x20 || ch >= 0x7f)) {
+            put_hex_escape(t, ch);  /* a control, DEL, or a byte that is no UTF-8 */
+        } else if (len == 2 && (ch <= 0xa0 || ch == 0xad)) {
+            put_hex_escape(t, ch);
+        } else {
+            for (i = 0; i < len; ++i)
+                put_char(t, (char)u[i]);
+        }
+        u += len;
+    }
+    put_char(t, quote);
+}
+
+/* --- parameter values -------------------------------------------------------------- */
+
+static const drive_value *value_at(const drive_parameters_values *p, int index)
+{
+    return (const drive_value *)((const char *)p + drive_parameter_rules[index].offset);
+}
+
+static drive_value *mutable_value_at(drive_parameters_values *p, int index)
+{
+    return (drive_value *)((char *)p + drive_parameter_rules[index].offset);
+}
+
+/* repr(value) */
+static void put_value_repr(text *t, const drive_value *v)
+{
+    switch (v->type) {
+    case DRIVE_VALUE_REAL:
+        put_float_repr(t, v->real);
+        break;
+    case DRIVE_VALUE_INTEGER:
+        put_int(t, v->integer);
+        break;
+    case DRIVE_VALUE_BOOLEAN:
+        put(t, v->integer ? "True" : "False");
+        break;
+    default:
+        put_string_repr(t, v->string);
+        break;
+    }
+}
+
+/* type(value).__name__ */
+static const char *type_name(const drive_value *v)
+{
+    switch (v->type) {
+    case DRIVE_VALUE_REAL:
+        return "float";
+    case DRIVE_VALUE_INTEGER:
+        return "int";
+    case DRIVE_VALUE_BOOLEAN:
+        return "bool";
+    default:
+        return "str";
+    }
+}
+
+/* Python's whitespace below 128 (str.isspace) */
+static int is_python_space(char c)
+{
+    return c == ' ' || (c >= '\t' && c <= '\r') || (c >= '\x1c' && c <= '\x1f');
+}
+
+static int matches_word(const char *s, const char *end, const char *word)
+{
+    for (; *word != '\0'; ++s, ++word) {
+        char c;
+        if (s >= end)
+            return 0;
+        c = *s;
+        if (c >= 'A' && c <= 'Z')
+            c = (char)(c - 'A' + 'a');
+        if (c != *word)
+            return 0;
+    }
+    return s == end;
+}
+
+/* float(s) of a str: 1 and *out if Python's float() accepts s, else 0.
+ * PyFloat_FromString: strip whitespace, underscores only between digits,
+ * then [sign] (inf | infinity | nan) case-insensitively or
+ * [sign] (digits [. [digits]] | . digits) [(e|E) [sign] digits]. */
+static int python_float_of_string(const char *s, double *out)
+{
+    char clean[DRIVE_SETUP_STRING_MAX], number[DRIVE_SETUP_STRING_MAX + 32];
+    const char *begin = s, *end = s + strlen(s), *c;
+    char prev = '\0';
+    size_t n = 0, nd = 0;
+    int negative = 0, exp_negative = 0, n_int = 0, n_frac = 0;
+    long exponent = 0;
+    for (c = s; c < end; ++c)
+        if ((unsigned char)*c >= 0x80)
+            return 0;  /* Unicode digits and spaces: not handled here (see the header) */
+    if (end - s >= (long)sizeof clean)
+        return 0;
+    while (begin < end && is_python_space(*begin))
+        ++begin;
+    while (begin < end - 1 && is_python_space(end[-1]))
+        --end;
+    /* _Py_string_to_number_with_underscores */
+    for (c = begin; c < end; ++c) {
+        if (*c == '_') {
+            if (!is_digit(prev))
+                return 0;
+        } else {
+            if (prev == '_' && !is_digit(*c))
+                return 0;
+            clean[n++] = *c;
+        }
+        prev = *c;
+    }
+    if (prev == '_')
+        return 0;
+    begin = clean;
+    end = clean + n;
+    if (begin < end && (*begin == '+' || *begin == '-'))
+        negative = *begin++ == '-';
+    if (matches_word(begin, end, "inf") || matches_word(begin, end, "infinity")) {
+        *out = negative ? -HUGE_VAL : HUGE_VAL;
+        return 1;
+    }
+    if (matches_word(begin, end, "nan")) {
+        *out = NAN;
+        return 1;
+    }
+    if (negative)
+        number[nd++] = '-';
+    for (c = begin; c < end && is_digit(*c); ++c, ++n_int)
+        number[nd++] = *c;
+    if (c < end && *c == '.')
+        for (++c; c < end && is_digit(*c); ++c, ++n_frac)
+            number[nd++] = *c;
+    if (n_int + n_frac == 0)
+        return 0;
+    if (c < end && (*c == 'e' || *c == 'E')) {
+        const char *e = c + 1;
+        if (e < end && (*e == '+' || *e == '-'))
+            exp_negative = *e++ == '-';
+        if (e == end || !is_digit(*e))
+            return 0;  /* dtoa backs up to before the 'e': not all of s is consumed */
+        for (; e < end && is_digit(*e); ++e)
+            if (exponent < 100000)  /* saturates, as dtoa: 1e100000 is inf, 1e-100000 is 0 */
+                exponent = exponent * 10 + (*e - '0');
+        c = e;
+    }
+    if (c != end)
+        return 0;
+    if (exp_negative)
+        exponent = -exponent;
+    snprintf(number + nd, sizeof number - nd, "e%ld", exponent - n_frac);
+    *out = strtod(number, NULL);  /* no radix character: independent of the locale */
+    return 1;
+}
+
+/* float(value), NaN where Python's float() raises (check() turns both into the same error). */
+static double python_float(const drive_value *v)
+{
+    double x;
+    switch (v->type) {
+    case DRIVE_VALUE_REAL:
+        return v->real;
+    case DRIVE_VALUE_INTEGER:
+    case DRIVE_VALUE_BOOLEAN:
+        return (double)v->integer;
+    default:
+        return python_float_of_string(v->string, &x) ? x : NAN;
+    }
+}
+
+/* The value of a validated numeric parameter in arithmetic (drive_setup() refuses strings first). */
+static double num(const drive_value *v)
+{
+    return v->type == DRIVE_VALUE_REAL ? v->real : (double)v->integer;
+}
+
+/* int(value) of a validated Integer parameter */
+static int py_int(const drive_value *v)
+{
+    return (int)trunc(num(v));
+}
+
+int drive_setup_defaults(drive_parameters_values *p)
+{
+    int i;
+    memset(p, 0, sizeof *p);
+    for (i = 0; i < DRIVE_N_PARAMETERS; ++i) {
+        const drive_parameter *spec = &drive_parameters[i];
+        drive_value *v = mutable_value_at(p, i);
+        v->type = drive_parameter_rules[i].default_type;
+        if (v->type == DRIVE_VALUE_REAL)
+            v->real = spec->default_value;
+        else if (v->type == DRIVE_VALUE_STRING)
+            strcpy(v->string, spec->default_string);  /* generate_setup.py checks the length */
+        else
+            v->integer = (int)spec->default_value;
+    }
+    return DRIVE_SETUP_OK;
+}
+
+int drive_setup_parameter_index(const char *name)
+{
+    int i;
+    if (name == NULL)
+        return -1;
+    for (i = 0; i < DRIVE_N_PARAMETERS; ++i)
+        if (strcmp(drive_parameters[i].name, name) == 0)
+            return i;
+    return -1;
+}
+
+static int store(drive_parameters_values *p, int index, int type, double real, int integer, const char *string,
+                 char *message, size_t n)
+{
+    text msg;
+    drive_value *v;
+    text_init(&msg, message, n);
+    if (index < 0 || index >= DRIVE_N_PARAMETERS) {
+        put(&msg, "parameter index ");
+        put_int(&msg, index);
+        put(&msg, " is not a parameter of this drive");
+        return DRIVE_SETUP_UNSUPPORTED;
+    }
+    if (type == DRIVE_VALUE_STRING && (string == NULL || strlen(string) >= DRIVE_SETUP_STRING_MAX)) {
+        put(&msg, "parameter ");
+        put(&msg, drive_parameters[index].name);
+        if (string == NULL) {
+            put(&msg, ": a NULL string");
+        } else {
+            put(&msg, ": a string of ");
+            put_int(&msg, (long long)strlen(string));
+            put(&msg, " bytes; the native setup holds at most ");
+            put_int(&msg, DRIVE_SETUP_STRING_MAX - 1);
+        }
+        return DRIVE_SETUP_UNSUPPORTED;
+    }
+    v = mutable_value_at(p, index);
+    memset(v, 0, sizeof *v);
+    v->type = type;
+    v->real = real;
+    v->integer = integer;
+    if (type == DRIVE_VALUE_STRING)
+        strcpy(v->string, string);
+    return DRIVE_SETUP_OK;
+}
+
+/* parameters.validate: `if name not in SPECS: raise ValueError(f"unknown parameter {name!r}")` */
+static int index_of(const char *name, char *message, size_t n)
+{
+    int index = drive_setup_parameter_index(name);
+    if (index < 0) {
+        text msg;
+        text_init(&msg, message, n);
+        if (name == NULL) {
+            put(&msg, "unknown parameter None");
+        } else {
+            put(&msg, "unknown parameter ");
+            put_string_repr(&msg, name);
+        }
+    }
+    return index;
+}
+
+int drive_setup_set_real_index(drive_parameters_values *p, int index, double value, char *message, size_t n)
+{
+    return store(p, index, DRIVE_VALUE_REAL, value, 0, NULL, message, n);
+}
+
+int drive_setup_set_integer_index(drive_parameters_values *p, int index, int value, char *message, size_t n)
+{
+    return store(p, index, DRIVE_VALUE_INTEGER, 0.0, value, NULL, message, n);
+}
+
+int drive_setup_set_boolean_index(drive_parameters_values *p, int index, int value, char *message, size_t n)
+{
+    return store(p, index, DRIVE_VALUE_BOOLEAN, 0.0, value != 0, NULL, message, n);
+}
+
+int drive_setup_set_string_index(drive_parameters_values *p, int index, const char *value, char *message,
+                                 size_t n)
+{
+    return store(p, index, DRIVE_VALUE_STRING, 0.0, 0, value, message, n);
+}
+
+int drive_setup_set_real(drive_parameters_values *p, const char *name, double value, char *message, size_t n)
+{
+    int index = index_of(name, message, n);
+    return index < 0 ? DRIVE_SETUP_VALUE_ERROR : drive_setup_set_real_index(p, index, value, message, n);
+}
+
+int drive_setup_set_integer(drive_parameters_values *p, const char *name, int value, char *message, size_t n)
+{
+    int index = index_of(name, message, n);
+    return index < 0 ? DRIVE_SETUP_VALUE_ERROR : drive_setup_set_integer_index(p, index, value, message, n);
+}
+
+int drive_setup_set_boolean(drive_parameters_values *p, const char *name, int value, char *message, size_t n)
+{
+    int index = index_of(name, message, n);
+    return index < 0 ? DRIVE_SETUP_VALUE_ERROR : drive_setup_set_boolean_index(p, index, value, message, n);
+}
+
+int drive_setup_set_string(drive_parameters_values *p, const char *name, const char *value, char *message,
+                           size_t n)
+{
+    int index = index_of(name, message, n);
+    return index < 0 ? DRIVE_SETUP_VALUE_ERROR : drive_setup_set_string_index(p, index, value, message, n);
+}
+
+/* --- parameters.py ------------------------------------------------------------------- */
+
+static int is_kind(const drive_parameter *spec, const char *kind)
+{
+    return strcmp(spec->kind, kind) == 0;
+}
+
+/* repr(self.low) / repr(self.high): an int bound prints without '.0' */
+static void put_bound_repr(text *t, double bound, int is_integer)
+{
+    if (is_integer)
+        put_int(t, (long long)bound);
+    else
+        put_float_repr(t, bound);
+}
+
+/* ParamSpec.range_text */
+static void range_text(text *t, int index)
+{
+    const drive_parameter *spec = &drive_parameters[index];
+    const drive_parameter_rule *rule = &drive_parameter_rules[index];
+    int i;
+    if (rule->n_choices > 0) {
+        put(t, "one of ");
+        for (i = 0; i < rule->n_choices; ++i) {
+            if (i > 0)
+                put(t, ", ");
+            if (rule->choice_type == DRIVE_VALUE_INTEGER)
+                put_int(t, rule->choice_integer[i]);
+            else
+                put_string_repr(t, rule->choice_string[i]);
+        }
+        return;
+    }
+    if (is_kind(spec, "Boolean")) {
+        put(t, "true or false");
+        return;
+    }
+    put(t, (!spec->has_low || spec->low_open) ? "(" : "[");
+    if (spec->has_low)
+        put_bound_repr(t, spec->low, rule->low_integer);
+    else
+        put(t, "-inf");
+    put(t, ", ");
+    if (spec->has_high)
+        put_bound_repr(t, spec->high, rule->high_integer);
+    else
+        put(t, "inf");
+    put(t, (!spec->has_high || spec->high_open) ? ")" : "]");
+}
+
+/* `value in self.choices` */
+static int in_choices(const drive_parameter_rule *rule, const drive_value *value, double v_int)
+{
+    int i;
+    for (i = 0; i < rule->n_choices; ++i) {
+        if (rule->choice_type == DRIVE_VALUE_STRING) {
+            if (value != NULL && value->type == DRIVE_VALUE_STRING && strcmp(value->string, rule->choice_string[i]) == 0)
+                return 1;
+        } else if (value == NULL && v_int == (double)rule->choice_integer[i]) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* ParamSpec.check */
+static int check(int index, const drive_value *value, text *msg)
+{
+    const drive_parameter *spec = &drive_parameters[index];
+    const drive_parameter_rule *rule = &drive_parameter_rules[index];
+    int ok;
+    if (is_kind(spec, "String")) {
+        ok = value->type == DRIVE_VALUE_STRING && (rule->n_choices == 0 || in_choices(rule, value, 0.0));
+    } else if (is_kind(spec, "Boolean")) {
+        ok = value->type == DRIVE_VALUE_BOOLEAN;
+    } else {
+        const double v = python_float(value);  /* float(value), NaN where it raises */
+        ok = isfinite(v);
+        if (ok && is_kind(spec, "Integer"))
+            ok = v == trunc(v);
+        if (ok && rule->n_choices > 0)
+            ok = in_choices(rule, NULL, trunc(v));  /* int(v) in self.choices */
+        if (ok && spec->has_low)
+            ok = spec->low_open ? v > spec->low : v >= spec->low;
+        if (ok && spec->has_high)
+            ok = spec->high_open ? v < spec->high : v <= spec->high;
+    }
+    if (!ok) {
+        put(msg, "parameter ");
+        put(msg, spec->name);
+        put(msg, " = ");
+        put_value_repr(msg, value);
+        put(msg, " is out of range; allowed: ");
+        range_text(msg, index);
+        return DRIVE_SETUP_VALUE_ERROR;
+    }
+    return DRIVE_SETUP_OK;
+}
+
+/* a < b of two validated values: numbers as numbers, str with str by code
+ * point (UTF-8 byte order is code point order), else TypeError. */
+static int python_less(const drive_value *a, const drive_value *b, int *result, text *msg)
+{
+    const int a_str = a->type == DRIVE_VALUE_STRING, b_str = b->type == DRIVE_VALUE_STRING;
+    if (a_str && b_str) {
+        *result = strcmp(a->string, b->string) < 0;
+    } else if (a_str || b_str) {
+        put(msg, "'<' not supported between instances of '");
+        put(msg, type_name(a));
+        put(msg, "' and '");
+        put(msg, type_name(b));
+        put(msg, "'");
+        return DRIVE_SETUP_TYPE_ERROR;
+    } else {
+        *result = python_float(a) < python_float(b);
+    }
+    return DRIVE_SETUP_OK;
+}
+
+/* value == x for a float x: a str is never equal to a number */
+static int python_equals(const drive_value *v, double x)
+{
+    return v->type != DRIVE_VALUE_STRING && python_float(v) == x;
+}
+
+int drive_setup_validate(const drive_parameters_values *p, char *message, size_t n)
+{
+    text msg;
+    int i, status, below;
+    text_init(&msg, message, n);
+    for (i = 0; i < DRIVE_N_PARAMETERS; ++i)
+        if ((status = check(i, value_at(p, i), &msg)) != DRIVE_SETUP_OK)
+            return status;
+    if ((status = python_less(&p->worm_staticFrictionCoefficient, &p->worm_frictionCoefficient, &below, &msg)))
+        return status;
+    if (below) {
+        put(&msg, "parameter worm.staticFrictionCoefficient = ");
+        put_value_repr(&msg, &p->worm_staticFrictionCoefficient);
+        put(&msg, " is below worm.frictionCoefficient = ");
+        put_value_repr(&msg, &p->worm_frictionCoefficient);
+        put(&msg, "; allowed: >= worm.frictionCoefficient");
+        return DRIVE_SETUP_VALUE_ERROR;
+    }
+    if ((status = python_less(&p->table_staticTorque, &p->table_coulombTorque, &below, &msg)))
+        return status;
+    if (below) {
+        put(&msg, "parameter table.staticTorque = ");
+        put_value_repr(&msg, &p->table_staticTorque);
+        put(&msg, " is below table.coulombTorque = ");
+        put_value_repr(&msg, &p->table_coulombTorque);
+        put(&msg, "; allowed: >= table.coulombTorque");
+        return DRIVE_SETUP_VALUE_ERROR;
+    }
+    if (p->worm_rigid.integer && python_equals(&p->drive_mode, 1.0) && !python_equals(&p->preload_assemblyForce, 0.0)) {
+        put(&msg, "parameter preload.assemblyForce = ");
+        put_value_repr(&msg, &p->preload_assemblyForce);
+        put(&msg, " needs the worm's axial degree of freedom; allowed: 0 when worm.rigid is true");
+        return DRIVE_SETUP_VALUE_ERROR;
+    }
+    return DRIVE_SETUP_OK;
+}
+
+/* Not in Python (see the header): the arithmetic below needs numbers. */
+static int numbers_only(const drive_parameters_values *p, char *message, size_t n)
+{
+    int i;
+    for (i = 0; i < DRIVE_N_PARAMETERS; ++i) {
+        const drive_value *v = value_at(p, i);
+        if (!is_kind(&drive_parameters[i], "String") && v->type == DRIVE_VALUE_STRING) {
+            text msg;
+            text_init(&msg, message, n);
+            put(&msg, "parameter ");
+            put(&msg, drive_parameters[i].name);
+            put(&msg, " = ");
+            put_value_repr(&msg, v);
+            put(&msg, " is a string, which the native setup cannot compute with; allowed: a number");
+            return DRIVE_SETUP_UNSUPPORTED;
+        }
+    }
+    return DRIVE_SETUP_OK;
+}
+
+/* --- presets.py ------------------------------------------------------------------------ */
+
+/* The dict a preset returns. */
+typedef struct preset_values {
+    double pinion_radius;
+    double wheel_radius;
+    double mean_stiffness;
+    double stiffness_ratio;
+    double ste_amplitudes[3];
+} preset_values;
+
+static void paper_preset(preset_values *pre, setup_error *err)
+{
+    const double I1 = 3.255e-2, I2 = 46.101;
+    const double r1 = 400.0 / 5128.0;
+    const double m_e = 5.150;
+    const double r2 = math_sqrt(I2 * (1.0 / m_e - r1 * r1 / I1), err);
+    const double omega0 = 1393.466;
+    const double k_m = m_e * float_pow2(omega0, err);
+    pre->pinion_radius = r1;
+    pre->wheel_radius = r2;
+    pre->mean_stiffness = k_m;
+    pre->stiffness_ratio = 0.1;
+    pre->ste_amplitudes[0] = 1538.4e-6;
+    pre->ste_amplitudes[1] = 0.0;
+    pre->ste_amplitudes[2] = 0.0;
+}
+
+static void iso6336_mesh_stiffness(int z1, int z2, double face_width, double contact_ratio, double *k_mean,
+                                   double *ratio, setup_error *err)
+{
+    const double q = 0.04723 + 0.15551 / z1 + 0.25791 / z2;
+    const double c_single = fdiv(0.8, q, err);  /* N/(mm.um) */
+    const double c_mesh = c_single * (0.75 * contact_ratio + 0.25);
+    const double k_mean_ = c_mesh * face_width * 1e3 * 1e6;  /* N/(mm.um) * mm -> N/um -> N/m */
+    /* Rectangular wave: double-pair contact for a fraction (eps-1) of the mesh cycle. */
+    const double frac_double = py_min(py_max(contact_ratio - 1.0, 0.0), 1.0);
+    const double k_first_harmonic = (2.0 / PI) * c_single * math_sin(PI * frac_double, err);
+    const double mean_wave = c_single * (1.0 + frac_double);
+    *ratio = fdiv(k_first_harmonic, mean_wave, err);
+    *k_mean = k_mean_;
+}
+
+static double contact_ratio(double module, int z1, int z2, double alpha, setup_error *err)
+{
+    const double r1 = module * z1 / 2, r2 = module * z2 / 2;
+    const double ra1 = r1 + module, ra2 = r2 + module;
+    const double rb1 = r1 * math_cos(alpha, err), rb2 = r2 * math_cos(alpha, err);
+    const double a = r1 + r2;
+    double path, ra1_2, rb1_2, ra2_2, rb2_2, path1, path2;
+    ra1_2 = float_pow2(ra1, err);
+    rb1_2 = float_pow2(rb1, err);
+    path1 = math_sqrt(ra1_2 - rb1_2, err);
+    ra2_2 = float_pow2(ra2, err);
+    rb2_2 = float_pow2(rb2, err);
+    path2 = math_sqrt(ra2_2 - rb2_2, err);
+    path = path1 + path2 - a * math_sin(alpha, err);
+    return fdiv(path, PI * module * math_cos(alpha, err), err);
+}
+
+static void iso6336_preset(const drive_parameters_values *values, preset_values *pre, setup_error *err)
+{
+    const double m = num(&values->gear_module);
+    const int z1 = py_int(&values->gear_pinionTeeth), z2 = py_int(&values->gear_wheelTeeth);
+    const double alpha = num(&values->gear_pressureAngle);
+    const double eps = contact_ratio(m, z1, z2, alpha, err);
+    double k_m, k_a;
+    iso6336_mesh_stiffness(z1, z2, num(&values->gear_faceWidth), eps, &k_m, &k_a, err);
+    pre->pinion_radius = m * z1 / 2 * math_cos(alpha, err);
+    pre->wheel_radius = m * z2 / 2 * math_cos(alpha, err);
+    pre->mean_stiffness = k_m;
+    pre->stiffness_ratio = k_a;
+    pre->ste_amplitudes[0] = 2e-6;
+    pre->ste_amplitudes[1] = 0.8e-6;
+    pre->ste_amplitudes[2] = 0.3e-6;
+}
+
+static void custom_preset(const drive_parameters_values *values, preset_values *pre)
+{
+    pre->pinion_radius = num(&values->custom_pinionRadius);
+    pre->wheel_radius = num(&values->custom_wheelRadius);
+    pre->mean_stiffness = num(&values->custom_meanStiffness);
+    pre->stiffness_ratio = num(&values->custom_stiffnessRatio);
+    pre->ste_amplitudes[0] = num(&values->custom_ste1_amplitude);
+    pre->ste_amplitudes[1] = num(&values->custom_ste2_amplitude);
+    pre->ste_amplitudes[2] = num(&values->custom_ste3_amplitude);
+}
+
+/* PRESETS[values["preset"]](values) */
+static void presets(const drive_parameters_values *values, preset_values *pre, setup_error *err)
+{
+    const char *name = values->preset.string;
+    if (strcmp(name, "paper") == 0)
+        paper_preset(pre, err);
+    else if (strcmp(name, "iso6336") == 0)
+        iso6336_preset(values, pre, err);
+    else
+        custom_preset(values, pre);  /* validate() admits only the three names */
+}
+
+/* --- elements.py: worm kinematics and efficiencies --------------------------------------- */
+
+static double worm_lead(double wheel_radius, double ratio, setup_error *err)
+{
+    return fdiv(wheel_radius, ratio, err);
+}
+
+static double worm_pitch_radius(double wheel_radius, double ratio, double lead_angle, setup_error *err)
+{
+    const double lead = worm_lead(wheel_radius, ratio, err);
+    return fdiv(lead, math_tan(lead_angle, err), err);
+}
+
+static void worm_efficiencies(double lead_angle, double mu, double normal_pressure_angle, double *eta_forward,
+                              double *eta_back, setup_error *err)
+{
+    const double ca = math_cos(normal_pressure_angle, err), tl = math_tan(lead_angle, err);
+    double numerator, denominator;
+    numerator = ca - mu * tl;
+    denominator = ca + fdiv(mu, tl, err);
+    *eta_forward = fdiv(numerator, denominator, err);
+    numerator = ca - fdiv(mu, tl, err);
+    denominator = ca + mu * tl;
+    *eta_back = fdiv(numerator, denominator, err);
+}
+
+static int self_locking(double lead_angle, double mu_static, double normal_pressure_angle, setup_error *err)
+{
+    const double tl = math_tan(lead_angle, err);
+    return tl <= fdiv(mu_static, math_cos(normal_pressure_angle, err), err);
+}
+
+/* --- layout.py ------------------------------------------------------------------------------ */
+
+static int chain_size(const drive_constants *k)
+{
+    return k->rigid ? 1 : 3;
+}
+
+static int n_coords(const drive_constants *k)
+{
+    return 1 + k->n_chains * chain_size(k);
+}
+
+static int n_states(const drive_constants *k)
+{
+    return 2 * n_coords(k);
+}
+
+/* StateLayout.chain(c).phi, .z and .pinion (phi and z only for compliant worms) */
+static int chain_phi(const drive_constants *k, int c)
+{
+    return 1 + c * chain_size(k);
+}
+
+static int chain_z(const drive_constants *k, int c)
+{
+    return 1 + c * chain_size(k) + 1;
+}
+
+static int chain_pinion(const drive_constants *k, int c)
+{
+    return k->rigid ? 1 + c * chain_size(k) : 1 + c * chain_size(k) + 2;
+}
+
+static int position(int coordinate)
+{
+    return 2 * coordinate;
+}
+
+int drive_setup_n_states(const drive_constants *k)
+{
+    return n_states(k);
+}
+
+int drive_setup_n_slips(const drive_constants *k)
+{
+    return 1 + k->n_chains;
+}
+
+/* --- constants.py ---------------------------------------------------------------------------- */
+
+/* constants.drive_constants(p) of validated values; *k is zeroed first. */
+static void drive_constants_of(const drive_parameters_values *p, drive_constants *k, setup_error *err)
+{
+    const drive_value *const ste_phases[3] = {&p->mesh_ste1_phase, &p->mesh_ste2_phase, &p->mesh_ste3_phase};
+    preset_values pre;
+    int mode, rigid, n_chains, preloaded, n, c, n_masses;
+    double r1, r2, rho, k_m, k_n, i_w, r_wh, lam, alpha_n, a, r_w, rc, sl, inv_normal, mu_s, k_s, k_w, k_ax;
+    double m_w, J_m, I_t, k_t, I_p, m_e, I_t_ref, m_ew, m_s, t1, t2, t3;
+
+    memset(k, 0, sizeof *k);
+    presets(p, &pre, err);
+    mode = py_int(&p->drive_mode);
+    rigid = p->worm_rigid.integer != 0;
+    n_chains = mode == 1 ? 2 : 1;
+
+    r1 = pre.pinion_radius;
+    r2 = pre.wheel_radius;
+    rho = fdiv(r2, r1, err);
+    k_m = pre.mean_stiffness;
+    k_n = pre.stiffness_ratio * k_m;
+    /* ste_harmonics: (n + 1, amp, phase) of every non-zero amplitude */
+    k->n_ste = 0;
+    for (n = 0; n < 3; ++n) {
+        const double amp = pre.ste_amplitudes[n];
+        if (amp != 0.0) {
+            k->ste_order[k->n_ste] = n + 1;
+            k->ste_amplitude[k->n_ste] = amp;
+            k->ste_phase[k->n_ste] = num(ste_phases[n]);
+            k->n_ste++;
+        }
+    }
+
+    i_w = num(&p->worm_ratio);
+    r_wh = num(&p->worm_wheelRadius);
+    lam = num(&p->worm_leadAngle);
+    alpha_n = num(&p->worm_normalPressureAngle);
+    a = worm_lead(r_wh, i_w, err);
+    r_w = worm_pitch_radius(r_wh, i_w, lam, err);
+    rc = r_w * math_cos(lam, err);
+    sl = math_sin(lam, err);
+    t1 = math_cos(alpha_n, err);
+    inv_normal = fdiv(1.0, t1 * math_cos(lam, err), err);
+    mu_s = num(&p->worm_staticFrictionCoefficient);
+    k_s = num(&p->worm_frictionStiffness);
+    k_w = num(&p->worm_meshStiffness);
+    k_ax = num(&p->worm_axialStiffness);
+    m_w = num(&p->worm_axialMass);
+    J_m = num(&p->motor_inertia);
+    preloaded = mode == 1 && !rigid;
+    I_t = num(&p->table_inertia);
+    k_t = num(&p->table_frictionStiffness);
+
+    I_p = num(&p->gear_pinionInertia) + num(&p->worm_wheelInertia);
+    if (rigid)
+        I_p += J_m * float_pow2(i_w, err);
+    t1 = fdiv(float_pow2(r1, err), I_p, err);
+    t2 = fdiv(float_pow2(r2, err), I_t, err);
+    m_e = fdiv(1.0, t1 + t2, err);
+    /* mesh angle weights: the inertia-weighted (rigid-body) angle of the pinion/table pair */
+    I_t_ref = fdiv(I_t, float_pow2(rho, err), err);
+    t1 = fdiv(float_pow2(a, err), J_m, err);
+    t2 = fdiv(1.0, m_w, err);
+    t3 = fdiv(float_pow2(r_wh, err), I_p, err);
+    m_ew = fdiv(1.0, t1 + t2 + t3, err);
+    t1 = fdiv(float_pow2(rc, err), J_m, err);
+    t2 = fdiv(float_pow2(sl, err), m_w, err);
+    t3 = fdiv(float_pow2(sl * r_wh, err), I_p, err);
+    m_s = fdiv(1.0, t1 + t2 + t3, err);
+    n_masses = 0;
+    k->masses[n_masses++] = I_t;
+    for (c = 0; c < n_chains; ++c) {
+        if (rigid) {
+            k->masses[n_masses++] = I_p;
+        } else {
+            k->masses[n_masses++] = J_m;
+            k->masses[n_masses++] = m_w;
+            k->masses[n_masses++] = I_p;
+        }
+    }
+
+    k->mode = mode;
+    k->rigid = rigid;
+    k->n_chains = n_chains;
+    k->r1 = r1;
+    k->r2 = r2;
+    k->rho = rho;
+    k->z1 = py_int(&p->gear_pinionTeeth);
+    k->k_m = k_m;
+    k->k_n = k_n;
+    k->phi_k = num(&p->mesh_stiffnessPhase);
+    k->b = num(&p->mesh_backlash);
+    k->damping_in_gap = p->mesh_dampingInGap.integer != 0;
+    k->energy_consistent = p->mesh_energyConsistent.integer != 0;
+    k->i_w = i_w;
+    k->r_wh = r_wh;
+    k->lam = lam;
+    k->alpha_n = alpha_n;
+    k->a = a;
+    k->r_w = r_w;
+    k->rc = rc;
+    k->sl = sl;
+    k->inv_normal = inv_normal;
+    k->mu = num(&p->worm_frictionCoefficient);
+    k->mu_s = mu_s;
+    k->v_st = num(&p->worm_stribeckVelocity);
+    k->k_s = k_s;
+    k->k_w = k_w;
+    k->b_w = num(&p->worm_backlash);
+    k->k_ax = k_ax;
+    k->m_w = m_w;
+    k->J_m = J_m;
+    k->c_motor = num(&p->motor_viscousDamping);
+    k->F0 = preloaded ? num(&p->preload_assemblyForce) : 0.0;
+    k->k_p = preloaded ? num(&p->preload_stiffness) : 0.0;
+    k->worm_friction = mu_s > 0.0 && !rigid;
+    k->I_t = I_t;
+    k->T_c = num(&p->table_coulombTorque);
+    k->T_s = num(&p->table_staticTorque);
+    k->w_st = num(&p->table_stribeckSpeed);
+    k->c_tv = num(&p->table_viscousDamping);
+    k->k_t = k_t;
+    k->table_friction = num(&p->table_staticTorque) > 0.0;
+    k->I_p = I_p;
+    k->m_e = m_e;
+    k->c_mesh = 2.0 * num(&p->mesh_dampingRatio) * math_sqrt(k_m * m_e, err);
+    k->w1 = fdiv(I_p, I_p + I_t_ref, err);
+    k->w2r = fdiv(I_t_ref, I_p + I_t_ref, err) * rho;
+    k->c_w = 2.0 * num(&p->worm_meshDampingRatio) * math_sqrt(k_w * m_ew, err);
+    k->c_ax = 2.0 * num(&p->worm_axialDampingRatio) * math_sqrt(k_ax * m_w, err);
+    k->c_s = 2.0 * num(&p->worm_frictionDampingRatio) * math_sqrt(k_s * m_s, err);
+    k->c_t = 2.0 * num(&p->table_frictionDampingRatio) * math_sqrt(k_t * I_t, err);
+}
+
+/* --- linalg.py ----------------------------------------------------------------------------- */
+
+#define N_MAX DRIVE_MAX_COORDS
+
+/* Solve a x = b (n <= N_MAX) by Gaussian elimination with partial pivoting;
+ * ValueError("singular linear system") if a is numerically singular. */
+static void solve(int n, const double a[N_MAX][N_MAX], const double *b, double *x, setup_error *err)
+{
+    double m[N_MAX][N_MAX + 1], scale = 0.0, pivot, f, s;
+    int i, j, col, piv, r, c, first = 1;
+    for (i = 0; i < n; ++i) {
+        for (j = 0; j < n; ++j)
+            m[i][j] = a[i][j];
+        m[i][n] = b[i];
+    }
+    /* max((abs(v) for row in a for v in row), default=0.0) or 1.0 */
+    for (i = 0; i < n; ++i)
+        for (j = 0; j < n; ++j) {
+            const double v = fabs(a[i][j]);
+            if (first || v > scale)
+                scale = v;
+            first = 0;
+        }
+    if (scale == 0.0)
+        scale = 1.0;
+    for (col = 0; col < n; ++col) {
+        /* max(range(col, n), key=lambda r: abs(m[r][col])): the first largest */
+        piv = col;
+        for (r = col + 1; r < n; ++r)
+            if (fabs(m[r][col]) > fabs(m[piv][col]))
+                piv = r;
+        if (fabs(m[piv][col]) <= 1e-14 * scale) {
+            raise_error(err, DRIVE_SETUP_VALUE_ERROR, SINGULAR_TEXT);
+            return;
+        }
+        if (piv != col)
+            for (c = 0; c <= n; ++c) {
+                const double t = m[col][c];
+                m[col][c] = m[piv][c];
+                m[piv][c] = t;
+            }
+        pivot = m[col][col];
+        for (r = col + 1; r < n; ++r) {
+            f = fdiv(m[r][col], pivot, err);
+            if (f != 0.0)  /* `if f:` (NaN is true) */
+                for (c = col; c <= n; ++c)
+                    m[r][c] -= f * m[col][c];
+        }
+    }
+    for (r = n - 1; r >= 0; --r) {
+        double sum = 0.0;
+        for (c = r + 1; c < n; ++c)
+            sum += m[r][c] * x[c];
+        s = m[r][n] - sum;
+        x[r] = fdiv(s, m[r][r], err);
+    }
+}
+
+/* Eigenvalues of a real symmetric matrix by the cyclic Jacobi method,
+ * ascending (tol = 1e-14, max_sweeps = 100). */
+static void symmetric_eigenvalues(int n, const double a[N_MAX][N_MAX], double *out, setup_error *err)
+{
+    const double tol = 1e-14;
+    const int max_sweeps = 100;
+    double m[N_MAX][N_MAX], frob = 0.0, off;
+    int i, j, p, q, kk, sweep;
+    for (i = 0; i < n; ++i)
+        for (j = 0; j < n; ++j)
+            m[i][j] = a[i][j];
+    /* Python 3.11's sum() of floats adds left to right from 0 (== 0.0 here) */
+    for (i = 0; i < n; ++i)
+        for (j = 0; j < n; ++j)
+            frob += m[i][j] * m[i][j];
+    frob = math_sqrt(frob, err);
+    if (frob == 0.0)
+        frob = 1.0;
+    for (sweep = 0; sweep < max_sweeps; ++sweep) {
+        off = 0.0;
+        for (i = 0; i < n; ++i)
+            for (j = 0; j < n; ++j)
+                if (i != j)
+                    off += float_pow2(m[i][j], err);
+        off = math_sqrt(off, err);
+        if (off <= tol * frob)
+            break;
+        for (p = 0; p < n - 1; ++p) {
+            for (q = p + 1; q < n; ++q) {
+                const double apq = m[p][q];
+                double theta, t, c, s;
+                if (fabs(apq) <= 1e-300)
+                    continue;
+                theta = fdiv(m[q][q] - m[p][p], 2.0 * apq, err);
+                t = fdiv(copysign(1.0, theta), fabs(theta) + math_sqrt(theta * theta + 1.0, err), err);
+                c = fdiv(1.0, math_sqrt(t * t + 1.0, err), err);
+                s = t * c;
+                for (kk = 0; kk < n; ++kk) {
+                    const double akp = m[kk][p], akq = m[kk][q];
+                    m[kk][p] = c * akp - s * akq;
+                    m[kk][q] = s * akp + c * akq;
+                }
+                for (kk = 0; kk < n; ++kk) {
+                    const double apk = m[p][kk], aqk = m[q][kk];
+                    m[p][kk] = c * apk - s * aqk;
+                    m[q][kk] = s * apk + c * aqk;
+                }
+            }
+        }
+    }
+    /* sorted(m[i][i] for i in range(n)): stable, ascending on < */
+    for (i = 0; i < n; ++i) {
+        const double v = m[i][i];
+        for (j = i; j > 0 && v < out[j - 1]; --j)
+            out[j] = out[j - 1];
+        out[j] = v;
+    }
+}
+
+/* --- linearisation.py ---------------------------------------------------------------------- */
+
+/* add(stiffness, vec): kmat[i][j] += stiffness * gi * gj over vec's items in their (dict) order */
+static void add(double kmat[N_MAX][N_MAX], double stiffness, int count, const int *index, const double *g)
+{
+    int i, j;
+    for (i = 0; i < count; ++i)
+        for (j = 0; j < count; ++j)
+            kmat[index[i]][index[j]] += stiffness * g[i] * g[j];
+}
+
+/* Linearised stiffness matrix [SI] with every contact engaged and every friction stuck. */
+static void stiffness_matrix(const drive_constants *k, double kmat[N_MAX][N_MAX])
+{
+    const int n = n_coords(k);
+    int i, j, c;
+    for (i = 0; i < n; ++i)
+        for (j = 0; j < n; ++j)
+            kmat[i][j] = 0.0;
+    if (k->table_friction) {
+        const int index[1] = {TABLE};
+        const double g[1] = {1.0};
+        add(kmat, k->k_t, 1, index, g);
+    }
+    for (c = 0; c < k->n_chains; ++c) {
+        {
+            const int index[2] = {chain_pinion(k, c), TABLE};
+            const double g[2] = {k->r1, -k->r2};
+            add(kmat, k->k_m + fabs(k->k_n), 2, index, g);
+        }
+        if (!k->rigid) {
+            {
+                const int index[3] = {chain_phi(k, c), chain_z(k, c), chain_pinion(k, c)};
+                const double g[3] = {k->a, 1.0, -k->r_wh};
+                add(kmat, k->k_w, 3, index, g);
+            }
+            {
+                const int index[1] = {chain_z(k, c)};
+                const double g[1] = {1.0};
+                add(kmat, k->k_ax, 1, index, g);
+            }
+            if (k->worm_friction) {
+                const int index[3] = {chain_phi(k, c), chain_z(k, c), chain_pinion(k, c)};
+                const double g[3] = {k->rc, -k->sl, k->sl * k->r_wh};
+                add(kmat, k->k_s, 3, index, g);
+            }
+        }
+    }
+    if (k->k_p != 0.0) {
+        const int index[2] = {chain_z(k, 0), chain_z(k, 1)};
+        const double g[2] = {1.0, -1.0};
+        add(kmat, k->k_p, 2, index, g);
+    }
+}
+
+/* Undamped natural frequencies [rad/s] of stiffness_matrix, ascending; out[n_coords(k)]. */
+static void natural_frequencies(const drive_constants *k, double *out, setup_error *err)
+{
+    double kmat[N_MAX][N_MAX], a[N_MAX][N_MAX], s[N_MAX], lam[N_MAX];
+    const int n = n_coords(k);
+    int i, j;
+    stiffness_matrix(k, kmat);
+    for (i = 0; i < n; ++i)
+        s[i] = fdiv(1.0, math_sqrt(k->masses[i], err), err);
+    for (i = 0; i < n; ++i)
+        for (j = 0; j < n; ++j)
+            a[i][j] = kmat[i][j] * s[i] * s[j];
+    symmetric_eigenvalues(n, (const double (*)[N_MAX])a, lam, err);
+    for (i = 0; i < n; ++i)
+        out[i] = math_sqrt(py_max(lam[i], 0.0), err);
+}
+
+/* --- integrator.py ------------------------------------------------------------------------- */
+
+/* STEP_RULE_FACTOR, STEP_RULE_BASE */
+#define STEP_RULE_FACTOR 0.2
+#define STEP_RULE_BASE 1e-3
+
+/* Internal step [s] of the automatic rule: 1 ms / ceil(1 ms omega_max / STEP_RULE_FACTOR). */
+static double automatic_step(double omega_max, setup_error *err)
+{
+    const double h_raw = fdiv(STEP_RULE_FACTOR, omega_max, err);
+    const double n = math_ceil(fdiv(STEP_RULE_BASE, h_raw, err), err);
+    return fdiv(STEP_RULE_BASE, n, err);
+}
+
+/* Largest internal step [s] inside RK4's stability limit for the stiffest mode, 2 sqrt(2) / omega_max. */
+static double stable_step_limit(double omega_max, setup_error *err)
+{
+    const double RK4_STABILITY_LIMIT = 2.0 * libm_sqrt(2.0);
+    return fdiv(RK4_STABILITY_LIMIT, omega_max, err);
+}
+
+/* --- equations.py: derivatives with friction_override ---------------------------------------- */
+
+/* equations.derivatives(k, x, slip, inputs, friction_override=friction_override, out=out): the
+ * branches of a given friction_override (worm friction force per chain [N], table torque [N.m]),
+ * on drive_kernel.c's element functions.  out (zeroed by the caller) may be NULL. */
+static void derivatives_friction_override(const drive_constants *k, const double *x, const double *slip,
+                                          const double *inputs, const double *friction_override, double *dx,
+                                          drive_forces *out, setup_error *err)
+{
+    const double TA = inputs[0], TB = inputs[1], TL = inputs[2];
+    const double th2 = x[0], w2 = x[1];
+    const int size = chain_size(k);
+    int i, c;
+    double T_fric, Q2, Fp;
+    (void)slip;  /* the overridden friction elements do not read their slip positions */
+
+    for (i = 0; i < n_states(k); ++i)
+        dx[i] = 0.0;
+    dx[0] = w2;
+    /* table bearing friction */
+    T_fric = friction_override[2];
+    Q2 = TL - T_fric;
+    Fp = preload_force(k, x);
+    for (c = 0; c < k->n_chains; ++c) {
+        const int base = 2 + 2 * c * size;
+        const double Tm = c == 0 ? TA : TB;
+        double thp, wp, Qp;
+        int ip;
+        gear_mesh_result mesh;
+        if (k->rigid) {
+            thp = x[base];
+            wp = x[base + 1];
+            Qp = k->i_w * Tm - k->c_motor * float_pow2(k->i_w, err) * wp;
+            ip = base;
+        } else {
+            const double phi = x[base], wphi = x[base + 1], z = x[base + 2], wz = x[base + 3];
+            double Ff, Qphi, Qz;
+            worm_mesh_result worm;
+            thp = x[base + 4];
+            wp = x[base + 5];
+            worm_mesh(k, phi, wphi, z, wz, thp, wp, &worm);
+            /* worm friction along the thread */
+            Ff = friction_override[c];
+            Qphi = Tm - worm.Pw * k->a - Ff * k->rc - k->c_motor * wphi;
+            Qz = -worm.Pw + Ff * k->sl - k->k_ax * z - k->c_ax * wz + (c == 0 ? Fp : -Fp);
+            Qp = worm.Pw * k->r_wh - Ff * k->sl * k->r_wh;
+            dx[base] = wphi;
+            dx[base + 1] = Qphi / k->J_m;
+            dx[base + 2] = wz;
+            dx[base + 3] = Qz / k->m_w;
+            ip = base + 4;
+            if (out != NULL) {
+                out->worm_force[c] = worm.Pw;
+                out->worm_friction_force[c] = Ff;
+                out->worm_contact[c] = worm.state;
+                out->worm_deflection[c] = worm.dw;
+            }
+        }
+        /* gear mesh c (paper eqs. 1-3) */
+        if (gear_mesh(k, thp, wp, th2, w2, &mesh) != DRIVE_OK)
+            raise_error(err, DRIVE_SETUP_VALUE_ERROR, DOMAIN_ERROR_TEXT);  /* math.cos/sin(inf) */
+        Qp -= mesh.load_p;
+        Q2 -= mesh.load_2;
+        dx[ip] = wp;
+        dx[ip + 1] = Qp / k->I_p;
+        if (out != NULL) {
+            out->mesh_force[c] = mesh.P;
+            out->mesh_te[c] = mesh.delta;
+            out->mesh_contact[c] = mesh.state;
+            out->mesh_stiffness[c] = mesh.K;
+            out->mesh_phase[c] = mesh.psi;
+            out->mesh_elastic_deflection[c] = mesh.f;
+        }
+    }
+    dx[1] = Q2 / k->I_t;
+    if (out != NULL) {
+        out->preload_force = Fp;
+        out->table_friction_torque = T_fric;
+    }
+}
+
+/* --- assembly.py ------------------------------------------------------------------------------ */
+
+/* Preload forces below this [N] start the drive undeformed instead of solving the assembly. */
+#define MIN_ASSEMBLY_FORCE 1e-6
+
+static const double NO_INPUTS[3] = {0.0, 0.0, 0.0};
+static const double NO_SLIP[3] = {0.0, 0.0, 0.0};
+
+/* True when the preload deflects the drive measurably. */
+static int needs_assembly(const drive_constants *k)
+{
+    return k->F0 > MIN_ASSEMBLY_FORCE;
+}
+
+/* ste(k, mesh_phase(k, theta_p, theta_2)) if k.ste_harmonics else (0.0, 0.0): eps */
+static double ste_at(const drive_constants *k, double theta_p, double theta_2, setup_error *err)
+{
+    double eps = 0.0, deps = 0.0;
+    if (k->n_ste > 0 && ste(k, mesh_phase(k, theta_p, theta_2), &eps, &deps) != DRIVE_OK)
+        raise_error(err, DRIVE_SETUP_VALUE_ERROR, DOMAIN_ERROR_TEXT);
+    return eps;
+}
+
+/* The assembly state when the preload cannot close the gaps of the force path; x[n_states], slip[3].
+ * Where the two gaps do not overlap (lo > hi) the wheel starts midway between the two contact limits. */
+static void assemble_open(const drive_constants *k, double *x, double *slip, setup_error *err)
+{
+    const double zc = fdiv(k->F0, k->k_ax + 2.0 * k->k_p, err);
+    int i, c, it;
+    for (i = 0; i < n_states(k); ++i)
+        x[i] = 0.0;
+    for (c = 0; c < 2; ++c) {
+        const double sgn = c == 0 ? 1.0 : -1.0;
+        const double z = sgn * zc;
+        double theta = 0.0;
+        for (it = 0; it < 3; ++it) {  /* the STE depends weakly on the angle through the mesh phase */
+            const double eps = ste_at(k, theta, 0.0, err);
+            double lo, hi, t1, t2;
+            t1 = fdiv(eps - k->b, k->r1, err);
+            t2 = fdiv(z - k->b_w, k->r_wh, err);
+            lo = py_max(t1, t2);
+            t1 = fdiv(eps + k->b, k->r1, err);
+            t2 = fdiv(z + k->b_w, k->r_wh, err);
+            hi = py_min(t1, t2);
+            theta = 0.5 * (lo + hi);
+        }
+        x[position(chain_z(k, c))] = z;
+        x[position(chain_pinion(k, c))] = theta;
+    }
+    slip[0] = 0.0;
+    for (c = 0; c < 2; ++c)
+        slip[c + 1] = k->rc * x[position(chain_phi(k, c))]
+                      - k->sl * (x[position(chain_z(k, c))] - k->r_wh * x[position(chain_pinion(k, c))]);
+}
+
+/* The generalised coordinates q with the unknowns replaced by yv, as a state at rest: state_of(yv) */
+static void state_of(const drive_constants *k, const double *q, const int *unknown_q, const double *yv, double *xx)
+{
+    double qq[N_MAX];
+    int j;
+    for (j = 0; j < n_coords(k); ++j)
+        qq[j] = q[j];
+    for (j = 0; j < 5; ++j)
+        qq[unknown_q[j]] = yv[j];
+    for (j = 0; j < n_states(k); ++j)
+        xx[j] = 0.0;
+    for (j = 0; j < n_coords(k); ++j)
+        xx[position(j)] = qq[j];
+}
+
+/* residual(yv): the generalised forces m_j dv_j/dt with the friction forces yv[5], yv[6] */
+static void residual(const drive_constants *k, const double *q, const int *unknown_q, const double *yv,
+                     double *r, setup_error *err)
+{
+    double xx[DRIVE_MAX_STATES], d[DRIVE_MAX_STATES];
+    const double friction_override[3] = {yv[5], yv[6], 0.0};
+    int j;
+    state_of(k, q, unknown_q, yv, xx);
+    derivatives_friction_override(k, xx, NO_SLIP, NO_INPUTS, friction_override, d, NULL, err);
+    for (j = 0; j < n_coords(k); ++j)
+        r[j] = k->masses[j] * d[2 * j + 1];
+}
+
+/* State and slip positions of the preloaded assembly equilibrium (mode 1, compliant worms):
+ * x[n_states], slip[3]. */
+static void assemble(const drive_constants *k, double *x_out, double *slip_out, setup_error *err)
+{
+    const int unknown_q[5] = {chain_z(k, 0), chain_pinion(k, 0), TABLE, chain_pinion(k, 1), chain_z(k, 1)};
+    double d_g, d_w, q[N_MAX], y[7], dz, steps[7], xx[DRIVE_MAX_STATES], dxx[DRIVE_MAX_STATES];
+    double r0[N_MAX], rj[N_MAX], yj[7], jac[N_MAX][N_MAX], minus_r0[N_MAX], dy[N_MAX];
+    double friction_override[3];
+    drive_forces out;
+    setup_error trial = {DRIVE_SETUP_OK, NULL};  /* the `try:` block */
+    int i, j, c, it, preloaded = 0;
+
+    d_g = fdiv(k->F0 * k->r_wh, k->r1 * k->k_m, err);
+    d_w = fdiv(k->F0, k->k_w, err);
+
+    /* contact-side initial guess */
+    for (i = 0; i < n_coords(k); ++i)
+        q[i] = 0.0;
+    for (it = 0; it < 3; ++it) {
+        for (c = 0; c < 2; ++c) {
+            const double s = c == 0 ? 1.0 : -1.0;
+            const int pinion = chain_pinion(k, c), z = chain_z(k, c);
+            const double eps = ste_at(k, q[pinion], q[TABLE], err);
+            q[pinion] = fdiv(k->r2 * q[TABLE] + eps + s * (k->b + d_g), k->r1, err);
+            q[z] = s * (k->b_w + d_w) + k->r_wh * q[pinion];
+        }
+    }
+    for (j = 0; j < 5; ++j)
+        y[j] = q[unknown_q[j]];
+    y[5] = fdiv(-k->F0 * k->a, k->rc, err);
+    y[6] = fdiv(k->F0 * k->a, k->rc, err);
+
+    /* finite-difference steps well inside the contact: the forces are piecewise linear and a
+     * step larger than the expected deflection would cross into the backlash gap */
+    dz = 1e-3 * py_min(d_w, d_g);
+    steps[0] = dz;
+    steps[1] = fdiv(dz, k->r1, err);
+    steps[2] = fdiv(dz, k->r1, err);
+    steps[3] = fdiv(dz, k->r1, err);
+    steps[4] = dz;
+    steps[5] = steps[6] = 1e-6 * k->F0;
+    if (err->status != DRIVE_SETUP_OK)
+        return;
+
+    memset(&out, 0, sizeof out);
+    for (it = 0; it < 20 && trial.status == DRIVE_SETUP_OK; ++it) {
+        int converged = 1;
+        residual(k, q, unknown_q, y, r0, &trial);
+        for (j = 0; j < 7 && trial.status == DRIVE_SETUP_OK; ++j) {
+            for (i = 0; i < 7; ++i)
+                yj[i] = y[i];
+            yj[j] += steps[j];
+            residual(k, q, unknown_q, yj, rj, &trial);
+            for (i = 0; i < 7; ++i)
+                jac[i][j] = fdiv(rj[i] - r0[i], steps[j], &trial);
+        }
+        for (i = 0; i < 7; ++i)
+            minus_r0[i] = -r0[i];
+        if (trial.status != DRIVE_SETUP_OK)
+            break;
+        solve(7, (const double (*)[N_MAX])jac, minus_r0, dy, &trial);
+        if (trial.status != DRIVE_SETUP_OK)
+            break;
+        for (i = 0; i < 7; ++i)
+            y[i] = y[i] + dy[i];
+        for (i = 0; i < 5 && converged; ++i)
+            converged = fabs(dy[i]) <= 1e-13 + 1e-12 * fabs(y[i]);
+        if (converged)
+            break;
+    }
+    if (trial.status == DRIVE_SETUP_OK) {
+        state_of(k, q, unknown_q, y, xx);
+        friction_override[0] = y[5];
+        friction_override[1] = y[6];
+        friction_override[2] = 0.0;
+        derivatives_friction_override(k, xx, NO_SLIP, NO_INPUTS, friction_override, dxx, &out, &trial);
+        preloaded = out.mesh_contact[0] == 1 && out.mesh_contact[1] == -1;
+    }
+    if (trial.status == DRIVE_SETUP_VALUE_ERROR) {
+        preloaded = 0;  /* except ValueError: */
+    } else if (trial.status != DRIVE_SETUP_OK) {
+        raise_error(err, trial.status, trial.text);  /* any other exception propagates */
+        return;
+    }
+    if (!preloaded) {
+        assemble_open(k, x_out, slip_out, err);
+        return;
+    }
+    state_of(k, q, unknown_q, y, x_out);
+    slip_out[0] = x_out[position(TABLE)];
+    slip_out[1] = 0.0;
+    slip_out[2] = 0.0;
+    for (c = 0; c < 2; ++c) {
+        const double phi = x_out[position(chain_phi(k, c))], z = x_out[position(chain_z(k, c))];
+        const double thp = x_out[position(chain_pinion(k, c))];
+        const double xs = k->rc * phi - k->sl * (z - k->r_wh * thp);
+        double ff = y[5 + c];
+        if (k->worm_friction) {
+            const double lim = k->mu_s * fabs(out.worm_force[c]) * k->inv_normal;
+            ff = py_max(-lim, py_min(lim, ff));
+            slip_out[c + 1] = xs - fdiv(ff, k->k_s, err);
+        } else {
+            slip_out[c + 1] = xs;
+        }
+    }
+}
+
+/* --- model.py: DriveModel.__init__ ------------------------------------------------------------ */
+
+/* The exception as the status and str(exc) in (message, n). */
+static int report(const setup_error *err, char *message, size_t n)
+{
+    text msg;
+    text_init(&msg, message, n);
+    if (err->text == POW_OVERFLOW_TEXT) {
+        put(&msg, "(");
+        put_int(&msg, ERANGE);
+        put(&msg, ", ");
+        put_string_repr(&msg, strerror(ERANGE));
+        put(&msg, ")");
+    } else if (err->status != DRIVE_SETUP_OK) {
+        put(&msg, err->text);
+    }
+    return err->status;
+}
+
+int drive_setup(const drive_parameters_values *p, drive_constants *k, double *x, double *slip, double *h,
+                double *omega_max, double *energy_reference, char *message, size_t n)
+{
+    setup_error err = {DRIVE_SETUP_OK, NULL};
+    double omega[N_MAX], h_user, limit, e;
+    int status, i;
+
+    if ((status = drive_setup_validate(p, message, n)) != DRIVE_SETUP_OK)
+        return status;
+    if ((status = numbers_only(p, message, n)) != DRIVE_SETUP_OK)
+        return status;
+    /* self.preset_values = PRESETS[p["preset"]](p) is computed again, identically, by drive_constants */
+    drive_constants_of(p, k, &err);
+    if (err.status != DRIVE_SETUP_OK)
+        return report(&err, message, n);
+    for (i = 0; i < DRIVE_MAX_STATES; ++i)
+        x[i] = 0.0;
+    for (i = 0; i < DRIVE_MAX_SLIPS; ++i)
+        slip[i] = 0.0;  /* table, worm A, worm B slip positions */
+    natural_frequencies(k, omega, &err);
+    if (err.status != DRIVE_SETUP_OK)
+        return report(&err, message, n);
+    *omega_max = omega[n_coords(k) - 1];
+    h_user = num(&p->solver_internalStep);
+    limit = stable_step_limit(*omega_max, &err);
+    if (err.status != DRIVE_SETUP_OK)
+        return report(&err, message, n);
+    if (h_user > limit) {
+        text msg;
+        text_init(&msg, message, n);
+        put(&msg, "parameter solver.internalStep = ");
+        put_value_repr(&msg, &p->solver_internalStep);
+        put(&msg, " s exceeds RK4's stability limit 2 sqrt(2) / omega_max = ");
+        put_format_g(&msg, limit, 4);
+        put(&msg, " s of this drive's stiffest mode (omega_max = ");
+        put_format_g(&msg, *omega_max, 6);
+        put(&msg, " rad/s); allowed: (0, ");
+        put_format_g(&msg, limit, 4);
+        put(&msg, "] s, or 0 for the automatic rule");
+        return DRIVE_SETUP_VALUE_ERROR;
+    }
+    *h = h_user > 0.0 ? h_user : automatic_step(*omega_max, &err);
+    if (err.status != DRIVE_SETUP_OK)
+        return report(&err, message, n);
+    if (needs_assembly(k)) {
+        assemble(k, x, slip, &err);
+        if (err.status != DRIVE_SETUP_OK)
+            return report(&err, message, n);
+    }
+    /* energy() of the start state: the reference of the system.energy output */
+    status = energy(k, x, slip, &e);
+    if (status == DRIVE_DOMAIN_ERROR)
+        raise_error(&err, DRIVE_SETUP_VALUE_ERROR, DOMAIN_ERROR_TEXT);
+    else if (status == DRIVE_OVERFLOW)
+        raise_error(&err, DRIVE_SETUP_OVERFLOW_ERROR, POW_OVERFLOW_TEXT);
+    if (err.status != DRIVE_SETUP_OK)
+        return report(&err, message, n);
+    *energy_reference = e;
+    return report(&err, message, n);  /* "" */
+}
+
+/* --- signals.py: calculated_values ---------------------------------------------------------------- */
+
+int drive_setup_calculated(const drive_constants *k, double h, double omega_max, double *values, char *message,
+                           size_t n)
+{
+    setup_error err = {DRIVE_SETUP_OK, NULL};
+    double eta_f, eta_b;
+    int locking;
+    worm_efficiencies(k->lam, k->mu, k->alpha_n, &eta_f, &eta_b, &err);
+    locking = self_locking(k->lam, k->mu_s, k->alpha_n, &err);
+    if (err.status != DRIVE_SETUP_OK)
+        return report(&err, message, n);
+    values[DRIVE_CALC_GEAR_PINION_RADIUS] = k->r1;
+    values[DRIVE_CALC_GEAR_WHEEL_RADIUS] = k->r2;
+    values[DRIVE_CALC_MESH_MEAN_STIFFNESS] = k->k_m;
+    values[DRIVE_CALC_MESH_STIFFNESS_AMPLITUDE] = k->k_n;
+    values[DRIVE_CALC_MESH_EQUIVALENT_MASS] = k->m_e;
+    values[DRIVE_CALC_MESH_DAMPING] = k->c_mesh;
+    values[DRIVE_CALC_WORM_PITCH_RADIUS] = k->r_w;
+    values[DRIVE_CALC_WORM_FORWARD_EFFICIENCY] = eta_f;
+    values[DRIVE_CALC_WORM_BACK_DRIVE_EFFICIENCY] = eta_b;
+    values[DRIVE_CALC_WORM_SELF_LOCKING] = locking ? 1.0 : 0.0;
+    values[DRIVE_CALC_DRIVE_TOTAL_RATIO] = k->i_w * k->rho;  /* DriveModel.total_ratio */
+    values[DRIVE_CALC_SOLVER_STEP] = h;
+    values[DRIVE_CALC_SOLVER_OMEGA_MAX] = omega_max;
+    return report(&err, message, n);
+}
+
+/* --- build checks ------------------------------------------------------------------------------------ */
+
+const char *drive_setup_values_signature(void)
+{
+    return DRIVE_SETUP_VALUES_SIGNATURE;
+}
+
+size_t drive_setup_values_size(void)
+{
+    return sizeof(drive_parameters_values);
+}

@@ -1,0 +1,210 @@
+"""The native setup (``kernel/drive_setup.c``) as a shared library for tests: build it, call it through ctypes.
+
+``drive_setup.c`` is the C translation of what :class:`~.model.DriveModel`
+does at construction (:func:`.parameters.validate`, the presets,
+:func:`.constants.drive_constants`, the step choice, the assembly) and of
+:func:`.signals.calculated_values`, for the Python-free native FMU.
+
+* :func:`build_setup` generates the headers (:mod:`.kernel.generate` and
+  :mod:`.kernel.generate_setup`) into a build directory, copies the C
+  sources there and compiles ``drive_setup.c`` with ``drive_kernel.c`` (it
+  calls the kernel's element functions) into one shared library, with the
+  kernel's compiler and flags (:mod:`.compiled`);
+* :class:`CompiledSetup` calls it with a dict of parameter values and
+  returns what ``DriveModel(values)`` computes, or raises the exception
+  Python raises, with the C code's message.
+
+The library also exports every kernel function, so
+:func:`.compiled.load_kernel` loads it as a kernel too.  Standard library
+only (ctypes).
+"""
+from __future__ import annotations
+
+import ctypes
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from .compiled import KERNEL_CFLAGS, KERNEL_DIR, KERNEL_SOURCES, DriveConstantsStruct, KernelBuildError, \
+    KernelLoadError, _compiler
+from .kernel import generate, generate_setup
+
+__all__ = ["SETUP_SOURCES", "CompiledSetup", "build_setup", "setup_library_filename"]
+
+#: The C sources of the setup, next to the kernel's in ``kernel/``.
+SETUP_SOURCES = ("drive_setup.c", "drive_setup.h")
+
+# drive_setup_status of drive_setup.h -> the exception Python raises
+_EXCEPTIONS = {1: ValueError, 2: TypeError, 3: OverflowError, 4: ZeroDivisionError, 5: ValueError}
+_INT_MIN, _INT_MAX = -2**31, 2**31 - 1
+
+
+def setup_library_filename() -> str:
+    """File name of the setup's shared library on this platform."""
+    if sys.platform.startswith("win"):
+        return "drive_setup.dll"
+    if sys.platform == "darwin":
+        return "libdrive_setup.dylib"
+    return "libdrive_setup.so"
+
+
+def build_setup(out_dir: Path) -> Path:
+    """Generate the headers into ``out_dir``, copy the C sources there and compile the setup with the kernel.
+
+    Returns the path of the shared library.  Raises :class:`~.compiled.KernelBuildError`
+    with the compiler's message when it cannot be built.
+    """
+    out_dir = Path(out_dir).resolve()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    generate.write_headers(out_dir)
+    generate_setup.write_setup_headers(out_dir)
+    for name in KERNEL_SOURCES + SETUP_SOURCES:
+        shutil.copyfile(KERNEL_DIR / name, out_dir / name)
+    library = out_dir / setup_library_filename()
+    cmd = [*_compiler(), *KERNEL_CFLAGS, "-o", str(library), str(out_dir / "drive_setup.c"),
+           str(out_dir / "drive_kernel.c"), "-lm"]
+    try:
+        run = subprocess.run(cmd, cwd=out_dir, capture_output=True, text=True)
+    except OSError as exc:
+        raise KernelBuildError(f"cannot run the C compiler {cmd[0]!r}: {exc}") from exc
+    if run.returncode != 0:
+        raise KernelBuildError(f"compiling the drive setup failed ({' '.join(cmd)}):\n"
+                               f"{run.stderr.strip() or run.stdout.strip()}")
+    return library
+
+
+class CompiledSetup:
+    """The compiled setup: :meth:`setup` is ``DriveModel(values)``'s construction in C.
+
+    ``library`` is the path of :func:`build_setup`'s library or a loaded
+    ``ctypes.CDLL``.  Refuses a library built from another
+    ``PARAMETERS``/``CALCULATED`` or ``DriveConstants``.  An instance owns
+    its buffers: use one per thread.
+    """
+
+    def __init__(self, library):
+        if isinstance(library, ctypes.CDLL):
+            cdll, path = library, Path(getattr(library, "_name", "?"))
+        else:
+            path = Path(library)
+            if not path.is_file():
+                raise KernelLoadError(f"no compiled drive setup at {path}; build it with build_setup()")
+            try:
+                cdll = ctypes.CDLL(str(path.resolve()))
+            except OSError as exc:
+                raise KernelLoadError(f"cannot load the compiled drive setup {path}: {exc}") from exc
+        self.cdll, self.path = cdll, path
+        vp, cp, sz, dbl, pd = ctypes.c_void_p, ctypes.c_char_p, ctypes.c_size_t, ctypes.c_double, \
+            ctypes.POINTER(ctypes.c_double)
+        pk, i = ctypes.POINTER(DriveConstantsStruct), ctypes.c_int
+        signatures = {
+            "drive_setup_values_signature": ([], cp),
+            "drive_setup_values_size": ([], sz),
+            "drive_constants_signature": ([], cp),
+            "drive_constants_size": ([], sz),
+            "drive_setup_defaults": ([vp], i),
+            "drive_setup_parameter_index": ([cp], i),
+            "drive_setup_set_real": ([vp, cp, dbl, cp, sz], i),
+            "drive_setup_set_integer": ([vp, cp, i, cp, sz], i),
+            "drive_setup_set_boolean": ([vp, cp, i, cp, sz], i),
+            "drive_setup_set_string": ([vp, cp, cp, cp, sz], i),
+            "drive_setup_validate": ([vp, cp, sz], i),
+            "drive_setup": ([vp, pk, pd, pd, pd, pd, pd, cp, sz], i),
+            "drive_setup_n_states": ([pk], i),
+            "drive_setup_n_slips": ([pk], i),
+            "drive_setup_calculated": ([pk, dbl, dbl, pd, cp, sz], i),
+            "drive_setup_float_repr": ([dbl, cp, sz], sz),
+        }
+        for name, (argtypes, restype) in signatures.items():
+            try:
+                fn = getattr(cdll, name)
+            except AttributeError:
+                raise KernelLoadError(f"{path} is not the drive setup: it has no function {name}") from None
+            fn.argtypes, fn.restype = argtypes, restype
+        if (cdll.drive_setup_values_signature().decode("ascii") != generate_setup.values_signature()
+                or cdll.drive_constants_signature().decode("ascii") != generate.constants_signature()
+                or cdll.drive_constants_size() != ctypes.sizeof(DriveConstantsStruct)):
+            raise KernelLoadError(f"{path} was built from other parameters, calculated values or DriveConstants "
+                                  "than this package's; rebuild it with build_setup()")
+        self._values = ctypes.create_string_buffer(cdll.drive_setup_values_size())
+        self._message = ctypes.create_string_buffer(generate_setup.MESSAGE_MAX)
+        #: FMI names of the entries drive_setup_calculated() writes, in order
+        self.calculated_names = tuple(s.name for s in generate_setup.numeric_calculated())
+        self._calculated_kinds = tuple(s.kind for s in generate_setup.numeric_calculated())
+
+    # --- helpers --------------------------------------------------------------------
+    def _raise(self, status: int) -> None:
+        message = self._message.value.decode("utf-8", "replace")
+        raise _EXCEPTIONS.get(status, RuntimeError)(message)
+
+    def _load(self, values: dict) -> None:
+        """drive_setup_defaults, then every value in the dict's order (``full[name] = value``)."""
+        lib, buf, msg, n = self.cdll, self._values, self._message, len(self._message)
+        lib.drive_setup_defaults(buf)
+        for name, value in values.items():
+            if not isinstance(name, str):
+                raise TypeError(f"parameter names are strings, not {name!r}")
+            key = name.encode("utf-8")
+            if isinstance(value, bool):
+                status = lib.drive_setup_set_boolean(buf, key, int(value), msg, n)
+            elif isinstance(value, int):
+                if not _INT_MIN <= value <= _INT_MAX:
+                    raise OverflowError(f"parameter {name} = {value!r} does not fit a C int")
+                status = lib.drive_setup_set_integer(buf, key, value, msg, n)
+            elif isinstance(value, float):
+                status = lib.drive_setup_set_real(buf, key, value, msg, n)
+            elif isinstance(value, str):
+                status = lib.drive_setup_set_string(buf, key, value.encode("utf-8"), msg, n)
+            else:
+                raise TypeError(f"parameter {name} = {value!r}: the C setup takes bool, int, float or str")
+            if status:
+                self._raise(status)
+
+    # --- calls --------------------------------------------------------------------------
+    def validate(self, values: dict) -> None:
+        """``parameters.validate(values)`` in C: None, or the exception with the C message."""
+        self._load(values)
+        status = self.cdll.drive_setup_validate(self._values, self._message, len(self._message))
+        if status:
+            self._raise(status)
+
+    def setup(self, values: dict) -> dict:
+        """``DriveModel(values)``'s construction in C.
+
+        Returns ``constants`` (the ``drive_constants`` struct, a
+        :data:`~.compiled.DriveConstantsStruct`), ``x``, ``slip`` (lists as
+        ``DriveModel``'s), ``h``, ``omega_max``, ``energy_reference`` and
+        ``calculated`` (``signals.calculated_values`` by name without
+        ``solver.kernelInUse``; Booleans as bool).  Raises the exception
+        Python raises (``ValueError`` for invalid parameters) with the C
+        code's message.
+        """
+        self._load(values)
+        k = DriveConstantsStruct()
+        x = (ctypes.c_double * generate.MAX_STATES)()
+        slip = (ctypes.c_double * generate.MAX_SLIPS)()
+        h, omega_max, energy_reference = ctypes.c_double(), ctypes.c_double(), ctypes.c_double()
+        status = self.cdll.drive_setup(self._values, ctypes.byref(k), x, slip, ctypes.byref(h),
+                                       ctypes.byref(omega_max), ctypes.byref(energy_reference), self._message,
+                                       len(self._message))
+        if status:
+            self._raise(status)
+        calc = (ctypes.c_double * len(self.calculated_names))()
+        status = self.cdll.drive_setup_calculated(ctypes.byref(k), h.value, omega_max.value, calc, self._message,
+                                                  len(self._message))
+        if status:
+            self._raise(status)
+        calculated = {name: (bool(v) if kind == "Boolean" else int(v) if kind == "Integer" else v)
+                      for name, kind, v in zip(self.calculated_names, self._calculated_kinds, calc)}
+        n_states = self.cdll.drive_setup_n_states(ctypes.byref(k))
+        n_slips = self.cdll.drive_setup_n_slips(ctypes.byref(k))
+        return {"constants": k, "x": x[:n_states], "slip": slip[:n_slips], "h": h.value,
+                "omega_max": omega_max.value, "energy_reference": energy_reference.value,
+                "calculated": calculated}
+
+    def float_repr(self, x: float) -> str:
+        """``repr(x)`` of a float, by the C code."""
+        out = ctypes.create_string_buffer(64)
+        self.cdll.drive_setup_float_repr(x, out, len(out))
+        return out.value.decode("ascii")
