@@ -156,8 +156,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="position PID or P-PI cascade (default: " +
                             ", ".join(f"{c} {lp}-closed" for lp, c in DEFAULT_CONTROLLER.items()) + ")")
 
-    b = command("build", "build DoubleWormDrive.fmu, PositionController.fmu and RotaryTableLoop.ssp "
-                         "from the installed package (about 10 s)", commands.cmd_build, fmu=False, out=False)
+    b = command("build", "build DoubleWormDrive.fmu, PositionController.fmu and RotaryTableLoop.ssp from the "
+                         "installed package: the pythonfmu ones in OUT, the native C ones in OUT/native "
+                         "(about 15 s)", commands.cmd_build, fmu=False, out=False)
     b.add_argument("--out", type=Path, default=commands.DEFAULT_BUILD_OUT, help="output folder")
 
     demo = command("demo", "table-load reversal and the short comparison matrix (about 2 minutes)",

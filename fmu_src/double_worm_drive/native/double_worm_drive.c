@@ -1,0 +1,245 @@
+/* DoubleWormDrive: the double worm-gear anti-backlash rotary-table drive on fmi2_slave, in plain C.
+ *
+ * The native twin of the pythonfmu slave (slaves/DoubleWormDrive.py) with solver.kernel = 'compiled':
+ *   - fmi2ExitInitializationMode (initialize) is DriveModel(values) in C: kernel/drive_setup.c validates
+ *     the parameters with Python's messages, applies the preset, derives the constants, chooses the
+ *     internal step (refusing one above RK4's stability limit), assembles the preloaded start state and
+ *     computes energy_reference and signals.calculated_values;
+ *   - fmi2DoStep (step) is DriveModel.advance: integrator.substeps (below, same arithmetic, Python's
+ *     round-half-even) and the kernel's drive_advance, then DriveModel.outputs() with system.energy
+ *     relative to energy_reference;
+ *   - outputs and calculated parameters read in initialization mode are computed on demand from the
+ *     parameters set so far, as the pythonfmu slave computes its model lazily.
+ * Results are bit for bit those of the Python model (-ffp-contract=off, no fast-math, the same libm).
+ *
+ * The variable table (dwd_values, dwd_variables, DWD_GUID, the index maps) is generated into
+ * double_worm_drive_variables.h by harness/cosim/native_plant.py; drive_constants.h, drive_parameters.h
+ * and drive_setup_values.h by kernel/generate.py and kernel/generate_setup.py.  The table carries no
+ * ranges: the parameters are checked at fmi2ExitInitializationMode by drive_setup_validate, so that a
+ * host gets Python's message (name, value, allowed range) and may set them in any order.  The plumbing
+ * itself refuses non-finite Real values and non-finite inputs when they are set.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "fmi2_slave.h"
+#include "drive_setup.h"
+#include "double_worm_drive_variables.h"
+
+/* integrator.RK4_STABILITY_LIMIT = 2.0 * math.sqrt(2.0) */
+#define RK4_STABILITY_LIMIT (2.0 * sqrt(2.0))
+/* Largest internal-step count taken: n stays exact as a double (Python's int), and fits a long. */
+#define MAX_SUBSTEPS 9007199254740992.0 /* 2^53 */
+#define REPR_CHARS 32
+/* "invalid parameters: " and a message of drive_setup.c (fs_log shortens it to FS_MESSAGE_MAX). */
+#define MESSAGE_CHARS (DRIVE_SETUP_MESSAGE_MAX + 32)
+
+typedef struct {
+    dwd_values values; /* first member: the generated table's offsets are relative to it */
+    int ready;         /* the members below belong to the parameters in `values` */
+    drive_constants k;
+    double x[DRIVE_MAX_STATES], slip[DRIVE_MAX_SLIPS];
+    double h, omega_max, energy_reference;
+} dwd_data;
+
+/* repr() of a Python float. */
+static const char *py_repr(char out[REPR_CHARS], double x) {
+    drive_setup_float_repr(x, out, REPR_CHARS);
+    return out;
+}
+
+/* Python's round(x) for a finite x >= 0: nearest integer, ties to even (independent of the FPU mode). */
+static double round_half_even(double x) {
+    double r = floor(x), frac = x - r; /* exact */
+    if (frac > 0.5 || (frac == 0.5 && fmod(r, 2.0) != 0.0)) r += 1.0;
+    return r;
+}
+
+/* integrator.substeps: number and length of internal steps for a communication step.  0, or -1 if the
+ * count is beyond MAX_SUBSTEPS (Python would loop forever or raise OverflowError). */
+static int substeps(double h, double step, long *n_out, double *hh_out) {
+    double q = step / h, n = round_half_even(q);
+    if (!(q < MAX_SUBSTEPS)) return -1;
+    if (n >= 1.0 && fabs(n * h - step) <= 1e-9 * step) {
+        *n_out = (long)n, *hh_out = h;
+        return 0;
+    }
+    n = ceil(q);
+    *n_out = (long)n, *hh_out = step / n;
+    return 0;
+}
+
+static void put_value(dwd_values *values, const fs_variable *v, double y) {
+    char *p = (char *)values + v->offset;
+    fmi2Integer i = (fmi2Integer)y;
+    fmi2Boolean b = y != 0.0;
+    switch (v->type) {
+    case FS_REAL: memcpy(p, &y, sizeof y); break;
+    case FS_INTEGER: memcpy(p, &i, sizeof i); break;
+    case FS_BOOLEAN: memcpy(p, &b, sizeof b); break;
+    default: break;
+    }
+}
+
+/* DriveModel.outputs() at the current state for `inputs`, into the output variables.  The entries that
+ * equations.outputs fills with the integer 0 (an absent chain's mesh and worm, a rigid worm stage) are 0. */
+static int write_outputs(dwd_data *m, const double inputs[3]) {
+    double y[DRIVE_N_VALUES];
+    int status = outputs(&m->k, m->x, m->slip, inputs, y), c, i;
+    static const int mesh[2][3] = {{DRIVE_OUT_MESH_A_FORCE, DRIVE_OUT_MESH_A_TE, DRIVE_OUT_MESH_A_CONTACT},
+                                   {DRIVE_OUT_MESH_B_FORCE, DRIVE_OUT_MESH_B_TE, DRIVE_OUT_MESH_B_CONTACT}};
+    static const int worm[2][3] = {
+        {DRIVE_OUT_WORM_A_FORCE, DRIVE_OUT_WORM_A_FRICTION_FORCE, DRIVE_OUT_WORM_A_CONTACT},
+        {DRIVE_OUT_WORM_B_FORCE, DRIVE_OUT_WORM_B_FRICTION_FORCE, DRIVE_OUT_WORM_B_CONTACT}};
+    if (status != DRIVE_OK) return status;
+    for (c = 0; c < 2; c++)
+        for (i = 0; i < 3; i++) {
+            if (c >= m->k.n_chains) y[mesh[c][i]] = 0.0;
+            if (c >= m->k.n_chains || m->k.rigid) y[worm[c][i]] = 0.0;
+        }
+    y[DRIVE_OUT_SYSTEM_ENERGY] -= m->energy_reference;
+    for (i = 0; i < DWD_N_OUTPUTS; i++)
+        put_value(&m->values, &dwd_variables[DWD_FIRST_OUTPUT + i], y[dwd_output_index[i]]);
+    return DRIVE_OK;
+}
+
+/* The text of the exception DriveModel.outputs() raises for a kernel status (compiled._raise_math_error). */
+static const char *math_error(int status) {
+    return status == DRIVE_DOMAIN_ERROR ? "math domain error" : "(34, 'Numerical result out of range')";
+}
+
+/* DriveModel(values), its outputs() and signals.calculated_values() from the parameters in m->values.
+ * 0, or nonzero with the reason in msg (pythonfmu's text: "invalid parameters: " + Python's message). */
+static int compute(dwd_data *m, char *msg, size_t n) {
+    drive_parameters_values p;
+    char why[DRIVE_SETUP_MESSAGE_MAX];
+    double calc[DRIVE_N_CALCULATED];
+    static const double rest[3] = {0.0, 0.0, 0.0}; /* DriveModel.inputs before the first step */
+    int status = DRIVE_SETUP_OK, i;
+    m->ready = 0;
+    drive_setup_defaults(&p);
+    for (i = 0; i < DWD_N_PARAMETERS && status == DRIVE_SETUP_OK; i++) {
+        const fs_variable *v = &dwd_variables[DWD_FIRST_PARAMETER + i];
+        const char *field = (const char *)&m->values + v->offset;
+        fmi2Real r;
+        fmi2Integer k;
+        fmi2Boolean b;
+        switch (v->type) {
+        case FS_REAL: memcpy(&r, field, sizeof r); status = drive_setup_set_real_index(&p, i, r, why, sizeof why); break;
+        case FS_INTEGER:
+            memcpy(&k, field, sizeof k);
+            status = drive_setup_set_integer_index(&p, i, k, why, sizeof why);
+            break;
+        case FS_BOOLEAN:
+            memcpy(&b, field, sizeof b);
+            status = drive_setup_set_boolean_index(&p, i, b != fmi2False, why, sizeof why);
+            break;
+        default: status = drive_setup_set_string_index(&p, i, field, why, sizeof why); break;
+        }
+    }
+    if (status == DRIVE_SETUP_OK)
+        status = drive_setup(&p, &m->k, m->x, m->slip, &m->h, &m->omega_max, &m->energy_reference, why, sizeof why);
+    if (status == DRIVE_SETUP_OK && strcmp(m->values.solver_kernel, "python") == 0) {
+        snprintf(why, sizeof why, "parameter solver.kernel = 'python': this native FMU has only the compiled C "
+                 "kernel; the Python kernel is in the pythonfmu build of DoubleWormDrive.fmu (python -m harness "
+                 "build); allowed here: 'auto' or 'compiled'");
+        status = DRIVE_SETUP_VALUE_ERROR;
+    }
+    if (status == DRIVE_SETUP_OK)
+        status = drive_setup_calculated(&m->k, m->h, m->omega_max, calc, why, sizeof why);
+    if (status == DRIVE_SETUP_OK && (status = write_outputs(m, rest)) != DRIVE_OK)
+        snprintf(why, sizeof why, "%s", math_error(status));
+    if (status != DRIVE_SETUP_OK) {
+        snprintf(msg, n, "invalid parameters: %s", why);
+        return status;
+    }
+    for (i = 0; i < DWD_N_CALCULATED; i++)
+        if (dwd_calculated_index[i] >= 0)
+            put_value(&m->values, &dwd_variables[DWD_FIRST_CALCULATED + i], calc[dwd_calculated_index[i]]);
+    strcpy(m->values.solver_kernelInUse, "compiled");
+    m->ready = 1;
+    msg[0] = '\0';
+    return 0;
+}
+
+/* A parameter changed (only possible before initialization ends): the derived members are stale. */
+static fmi2Status dwd_parameter_set(fs_instance *fi, const fs_variable *v, const void *value) {
+    (void)v, (void)value;
+    ((dwd_data *)fi->data)->ready = 0;
+    return fmi2OK;
+}
+
+/* Outputs and calculated parameters read in initialization mode: computed from the parameters set so far. */
+static fmi2Status dwd_computed_get(fs_instance *fi, const fs_variable *v, void *value) {
+    dwd_data *m = (dwd_data *)fi->data;
+    char msg[MESSAGE_CHARS];
+    (void)value;
+    if (m->ready || fi->phase != FS_INITIALIZATION) return fmi2OK;
+    if (compute(m, msg, sizeof msg) != 0) {
+        fs_log(fi, fmi2Error, "%s (value reference %u) cannot be computed in initialization mode: %s", v->name,
+               v->vr, msg);
+        return fmi2Error;
+    }
+    return fmi2OK;
+}
+
+/* DoubleWormDrive.exit_initialization_mode: the model from the (checked) parameters. */
+static fmi2Status initialize(fs_instance *fi) {
+    char msg[MESSAGE_CHARS];
+    if (compute((dwd_data *)fi->data, msg, sizeof msg) != 0) {
+        fs_log(fi, fmi2Error, "fmi2ExitInitializationMode: %s", msg);
+        return fmi2Error;
+    }
+    return fmi2OK;
+}
+
+/* DoubleWormDrive.do_step: set_inputs, advance, outputs.  On an error the plumbing restores the data. */
+static fmi2Status step(fs_instance *fi, fmi2Real t, fmi2Real step_size) {
+    static const char *const names[3] = {"motorA.torque", "motorB.torque", "table.loadTorque"};
+    dwd_data *m = (dwd_data *)fi->data;
+    const dwd_values *v = &m->values;
+    const double inputs[3] = {v->motorA_torque, v->motorB_torque, v->table_loadTorque};
+    char a[REPR_CHARS], b[REPR_CHARS], c[REPR_CHARS];
+    double hh;
+    long n;
+    int i, status;
+    if (m->ready != 1 || !drive_constants_valid(&m->k)) { /* only a forged FMU state gets here */
+        fs_log(fi, fmi2Error, "doStep at t = %s s refused: the model's data are not a set-up drive", py_repr(a, t));
+        return fmi2Error;
+    }
+    for (i = 0; i < 3; i++)
+        if (!isfinite(inputs[i])) {
+            fs_log(fi, fmi2Error, "doStep at t = %s s, step %s s: input %s = %s is not finite", py_repr(a, t),
+                   py_repr(b, step_size), names[i], py_repr(c, inputs[i]));
+            return fmi2Error;
+        }
+    if (!(step_size > 0.0 && isfinite(step_size))) {
+        fs_log(fi, fmi2Error, "doStep at t = %s s, step %s s: communication step size %s must be positive and finite",
+               py_repr(a, t), py_repr(b, step_size), py_repr(c, step_size));
+        return fmi2Error;
+    }
+    if (substeps(m->h, step_size, &n, &hh) != 0) {
+        fs_log(fi, fmi2Error, "doStep at t = %s s, step %s s: more than 2^53 internal steps of %s s", py_repr(a, t),
+               py_repr(b, step_size), py_repr(c, m->h));
+        return fmi2Error;
+    }
+    if (drive_advance(&m->k, m->x, m->slip, inputs, hh, n) != DRIVE_OK) {
+        /* integrator.advance's DivergenceError, word for word */
+        fs_log(fi, fmi2Error, "doStep at t = %s s, step %s s: state diverged within the step (internal step %.3e s; "
+               "the stability limit of RK4 is about 2.8/omega_max = %.3e s); reduce solver.internalStep or set it "
+               "to 0 for the automatic rule", py_repr(a, t), py_repr(b, step_size), hh,
+               RK4_STABILITY_LIMIT / m->omega_max);
+        return fmi2Error;
+    }
+    if ((status = write_outputs(m, inputs)) != DRIVE_OK) {
+        fs_log(fi, fmi2Error, "doStep at t = %s s, step %s s: %s", py_repr(a, t), py_repr(b, step_size),
+               math_error(status));
+        return fmi2Error;
+    }
+    return fmi2OK;
+}
+
+const fs_model fs_model_definition = {
+    DWD_MODEL_IDENTIFIER, DWD_GUID, dwd_variables, DWD_N_VARIABLES, sizeof(dwd_data), initialize, step,
+};
