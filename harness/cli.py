@@ -129,7 +129,10 @@ def build_parser() -> argparse.ArgumentParser:
     from harness.experiments.matrix import MATRIX_DRIVES
     from harness.servo.drives import DRIVES
 
-    parser = _Parser(prog=PROG, description=__doc__.splitlines()[0], formatter_class=_Help)
+    parser = _Parser(prog=PROG, description="The double worm-gear rotary-table drive: FMU builds, closed-loop "
+                     "experiments, the comparison matrix, sweeps, tuning and the paper study. Every command "
+                     "writes JSON and PNG figures to --out; bad arguments exit with code 2.",
+                     formatter_class=_Help)
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
@@ -158,27 +161,27 @@ def build_parser() -> argparse.ArgumentParser:
 
     b = command("build", "build DoubleWormDrive.fmu, PositionController.fmu and RotaryTableLoop.ssp from the "
                          "installed package: the pythonfmu ones in OUT, the native C ones in OUT/native "
-                         "(about 15 s)", commands.cmd_build, fmu=False, out=False)
+                         "(about 10 s)", commands.cmd_build, fmu=False, out=False)
     b.add_argument("--out", type=Path, default=commands.DEFAULT_BUILD_OUT, help="output folder")
 
-    demo = command("demo", "table-load reversal and the short comparison matrix (about 2 minutes)",
+    demo = command("demo", "table-load reversal and the short comparison matrix (about 35 s)",
                    commands.cmd_demo)
     matrix_args(demo, 2)
 
-    lm = command("lost-motion", "approach positions from both sides; lost motion in arcsec (about 30 s)",
+    lm = command("lost-motion", "approach positions from both sides; lost motion in arcsec (about 4 s)",
                  commands.cmd_lost_motion)
     drive_args(lm)
     lm.add_argument("--positions", type=angles, default="0,90,200", help="degrees, comma-separated")
     lm.add_argument("--repeats", type=at_least(1), default=3, help="approaches per side and position")
 
-    iso = command("iso230", "ISO 230-2 bidirectional positioning test of the rotary axis (minutes)",
+    iso = command("iso230", "ISO 230-2 bidirectional positioning test of the rotary axis (about 12 s)",
                   commands.cmd_iso230)
     drive_args(iso)
     iso.add_argument("--runs", type=at_least(2), default=5, help="runs per direction (ISO: 5)")
     iso.add_argument("--n-targets", type=at_least(2), default=9, help="number of targets (ISO: >= 8)")
     iso.add_argument("--targets", type=angles, default=None, help="explicit targets in degrees")
 
-    rev = command("reversal", "sine or triangle tracking with reversals: spike, delay, RMS error (about 10 s)",
+    rev = command("reversal", "sine or triangle tracking with reversals: spike, delay, RMS error (about 3 s)",
                   commands.cmd_reversal)
     drive_args(rev)
     rev.add_argument("--kind", choices=["sine", "triangle"], default="sine", help="reference shape")
@@ -198,7 +201,7 @@ def build_parser() -> argparse.ArgumentParser:
     pre.add_argument("--threshold", type=positive, default=0.5, help="lost-motion threshold [arcsec]")
 
     cmp_ = command("compare", "comparison matrix: drives x loops, lost motion, reversal, ISO 230-2 "
-                              "(the full matrix takes tens of minutes)", commands.cmd_compare)
+                              "(the full matrix about 3 minutes with --jobs 2)", commands.cmd_compare)
     matrix_args(cmp_, 1)
     cmp_.add_argument("--short", action="store_true", help="short matrix (the demo's): no ISO 230-2")
 
@@ -209,7 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786")
     swp.add_argument("--resume", action="store_true", help="skip the cases already in <out>/sweep.jsonl")
 
-    tun = command("tune", "linear design, co-simulation refinement and the limit-cycle map of the gains (minutes)",
+    tun = command("tune", "linear design, co-simulation refinement and the limit-cycle map of the gains (about 2 minutes)",
                   commands.cmd_tune)
     tun.add_argument("--drives", type=names(list(DRIVES)), default=["single-b20", "double"],
                      help="comma-separated drives")
