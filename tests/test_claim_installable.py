@@ -38,7 +38,8 @@ def test_wheel_installs_and_runs_outside_the_checkout(tmp_path):
     own_site = Path(_run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
                          tmp_path).stdout.strip())
     (own_site / "dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
-    _run([sys.executable, "-m", "pip", "--python", python, "install", "--no-deps", "--no-index", wheel], tmp_path)
+    _run([sys.executable, "-m", "pip", "--python", python, "install", "--no-deps", "--no-index", "--ignore-installed",
+          wheel], tmp_path)  # the dependencies path may hold an installed copy of the project: install over it
 
     work = tmp_path / "elsewhere"
     work.mkdir()
