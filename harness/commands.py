@@ -108,9 +108,9 @@ def closed_loop(args, name: str, run):
     from harness.cosim.master import Master
     from harness.servo.drives import make_config
 
-    out = out_dir(args, name)
     controller = default_controller(args.loop, args.controller)
     config = make_config(args.drive, args.loop, step=CONTROL_STEP, controller=controller)
+    out = out_dir(args, name)  # after the configuration: a refused one leaves no empty folder
     with Master(args.fmu) as master:
         result, record = run(master, config, Progress(f"{name} {args.drive}/{args.loop}"))
     gains = config.cascade if config.cascade is not None else config.gains

@@ -158,6 +158,9 @@ def run_sweep(cases: list[Case], fmu: str | Path, backend=None, out: str | Path 
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         jsonl = out / "sweep.jsonl"
+        if not resume and jsonl.is_file() and jsonl.stat().st_size > 0:
+            raise FileExistsError(f"{jsonl} holds the rows of an earlier sweep; continue it with --resume "
+                                  "(resume=True) or choose another output folder")
         if resume:
             done = {r["case"]: r for r in read_rows(jsonl) if r.get("case") in set(keys) and r.get("status") == "ok"}
         sink = open(jsonl, "a" if resume else "w")

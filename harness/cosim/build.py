@@ -72,6 +72,20 @@ UNITS = {
     "N.m/(rad.s)": {"kg": 1, "m": 2, "s": -3, "rad": -1},
 }
 
+#: Display units (FMI 2.0 section 2.2.2: value_display = factor * value + offset) offered per unit:
+#: the angles rotary-table users read, micrometres for gaps and transmission errors.
+DISPLAY_UNITS = {
+    "rad": {"deg": 180.0 / 3.141592653589793, "arcsec": 648000.0 / 3.141592653589793},
+    "m": {"um": 1e6, "mm": 1e3},
+    "rad/s": {"deg/s": 180.0 / 3.141592653589793, "rpm": 60.0 / (2.0 * 3.141592653589793)},
+}
+#: The display unit a variable shows by default, by name.
+DISPLAY_UNIT_OF = {
+    "table.angle": "deg", "motorA.angle": "deg", "motorB.angle": "deg", "drive.te": "arcsec",
+    "meshA.te": "um", "meshB.te": "um", "mesh.backlash": "um", "worm.backlash": "um",
+    "table.speed": "rpm", "motorA.speed": "rpm", "motorB.speed": "rpm",
+}
+
 #: The SSP's closed loop: drive and loop of harness.servo.drives, built-in reference, stop time [s].
 LOOP_DRIVE = ("double", "semi")
 LOOP_REFERENCE = {"source": 1, "amplitude": 0.00872664625997165, "frequency": 0.5, "startTime": 0.0}  # 0.5 deg
@@ -120,6 +134,8 @@ def patch_model_description(xml_bytes: bytes, meta: dict[str, dict], feedthrough
                 raise KeyError(f"no unit declared for Real variable {name}")
             type_node.set("unit", unit)
             used_units.add(unit)
+            if name in DISPLAY_UNIT_OF and DISPLAY_UNIT_OF[name] in DISPLAY_UNITS.get(unit, {}):
+                type_node.set("displayUnit", DISPLAY_UNIT_OF[name])
         if type_node.tag in ("Real", "Integer"):
             fmt = (lambda v: f"{v:.16g}") if type_node.tag == "Real" else (lambda v: str(int(v)))
             for key in ("min", "max"):
@@ -133,6 +149,8 @@ def patch_model_description(xml_bytes: bytes, meta: dict[str, dict], feedthrough
     for unit in sorted(used_units):
         u = ET.SubElement(unit_defs, "Unit", name=unit)
         ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in UNITS[unit].items()})
+        for display, factor in DISPLAY_UNITS.get(unit, {}).items():
+            ET.SubElement(u, "DisplayUnit", name=display, factor=f"{factor:.17g}")
     cosim = root.find("CoSimulation")
     root.insert(list(root).index(cosim) + 1, unit_defs)
 

@@ -123,3 +123,12 @@ def test_local_processes_and_a_dask_localcluster_give_exactly_the_same_table(pla
     pytest.importorskip("pyarrow")
     assert same_table(dask_table, pd.read_parquet(tmp_path / "sweep.parquet"))
     assert json.loads((tmp_path / "sweep.jsonl").read_text().splitlines()[0])["case"] in set(dask_table["case"])
+
+
+def test_a_rerun_without_resume_never_destroys_an_earlier_sweep(plant_fmu, tmp_path):
+    cases = _cases()[:1]
+    run_sweep(cases, plant_fmu, LocalBackend(1), out=tmp_path)
+    before = (tmp_path / "sweep.jsonl").read_text()
+    with pytest.raises(FileExistsError, match="--resume"):
+        run_sweep(cases, plant_fmu, LocalBackend(1), out=tmp_path)
+    assert (tmp_path / "sweep.jsonl").read_text() == before

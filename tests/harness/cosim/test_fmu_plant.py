@@ -236,3 +236,17 @@ def test_illegal_calls_are_logged_refused_and_never_crash_the_host(plant_fmu, tm
     log = done.stdout  # fmpy prints the FMU's log messages
     assert "value reference 0 is drive.mode, a Integer" in log and "value reference 9999 is no variable" in log
     assert "corrupt serialized state" in log
+
+
+def test_model_description_offers_the_display_units_rotary_table_users_read(plant_fmu):
+    """deg and arcsec for angles, um for gaps and transmission errors (FMI 2.0 section 2.2.2)."""
+    from fmpy import read_model_description
+
+    md = read_model_description(str(plant_fmu))
+    units = {u.name: {d.name: d.factor for d in u.displayUnits} for u in md.unitDefinitions}
+    assert units["rad"]["deg"] == pytest.approx(180 / math.pi, rel=1e-15)
+    assert units["rad"]["arcsec"] == pytest.approx(180 * 3600 / math.pi, rel=1e-15)
+    assert units["m"]["um"] == pytest.approx(1e6)
+    var = {v.name: v for v in md.modelVariables}
+    assert var["table.angle"].displayUnit == "deg" and var["drive.te"].displayUnit == "arcsec"
+    assert var["meshA.te"].displayUnit == "um" and var["mesh.backlash"].displayUnit == "um"
