@@ -26,9 +26,11 @@ SCHEMA_VERSION = 2
 
 
 def cmd_build(args) -> int:
+    """Both sets of FMUs: the pythonfmu ones in ``--out``, the native C ones in ``--out``/native."""
     from harness.cosim.build import build_all
+    from harness.cosim.native_plant import build_native_all
 
-    for path in build_all(args.out):
+    for path in [*build_all(args.out), *build_native_all(args.out / "native")]:
         print(path)
     return 0
 

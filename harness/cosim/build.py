@@ -328,11 +328,12 @@ def build_ssp(out_dir: Path, plant: Path, controller: Path) -> Path:
 
 
 def build_all(out_dir: Path = DEFAULT_OUT) -> list[Path]:
-    """Both sets of FMUs: the pythonfmu plant, controller and SSP in ``out_dir``, the native C ones in
-    ``out_dir/native`` (harness.cosim.native_plant)."""
-    from harness.cosim.native_plant import build_native_all
+    """The pythonfmu plant FMU, controller FMU and the SSP of the closed loop, in ``out_dir``.
 
+    The native C set is :func:`harness.cosim.native_plant.build_native_all`; ``python -m harness
+    build`` builds both.
+    """
     out_dir = Path(out_dir)
     plant = build_plant(out_dir)
     controller = build_controller(out_dir)
-    return [plant, controller, build_ssp(out_dir, plant, controller), *build_native_all(out_dir / "native")]
+    return [plant, controller, build_ssp(out_dir, plant, controller)]
