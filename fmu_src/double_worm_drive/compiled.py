@@ -112,14 +112,21 @@ def build_kernel(out_dir: Path) -> Path:
     generate.write_headers(out_dir)
     for name in KERNEL_SOURCES:
         shutil.copyfile(KERNEL_DIR / name, out_dir / name)
-    library = out_dir / library_filename()
-    cmd = [*_compiler(), *KERNEL_CFLAGS, "-o", str(library), str(out_dir / "drive_kernel.c"), "-lm"]
+    return compile_library(out_dir / library_filename(), [out_dir / "drive_kernel.c"], "the drive kernel")
+
+
+def compile_library(library: Path, sources, what: str) -> Path:
+    """Compile C ``sources`` into the shared ``library`` with :data:`KERNEL_CFLAGS`, in its folder.
+
+    Raises :class:`KernelBuildError` with the compiler's message (``what`` names the build).
+    """
+    cmd = [*_compiler(), *KERNEL_CFLAGS, "-o", str(library), *map(str, sources), "-lm"]
     try:
-        run = subprocess.run(cmd, cwd=out_dir, capture_output=True, text=True)
+        run = subprocess.run(cmd, cwd=Path(library).parent, capture_output=True, text=True)
     except OSError as exc:
         raise KernelBuildError(f"cannot run the C compiler {cmd[0]!r}: {exc}") from exc
     if run.returncode != 0:
-        raise KernelBuildError(f"compiling the drive kernel failed ({' '.join(cmd)}):\n"
+        raise KernelBuildError(f"compiling {what} failed ({' '.join(cmd)}):\n"
                                f"{run.stderr.strip() or run.stdout.strip()}")
     return library
 

@@ -22,12 +22,11 @@ from __future__ import annotations
 
 import ctypes
 import shutil
-import subprocess
 import sys
 from pathlib import Path
 
-from .compiled import KERNEL_CFLAGS, KERNEL_DIR, KERNEL_SOURCES, DriveConstantsStruct, KernelBuildError, \
-    KernelLoadError, _compiler
+from .compiled import KERNEL_DIR, KERNEL_SOURCES, DriveConstantsStruct, KernelLoadError, \
+    compile_library
 from .kernel import generate, generate_setup
 
 __all__ = ["SETUP_SOURCES", "CompiledSetup", "build_setup", "setup_library_filename"]
@@ -61,17 +60,8 @@ def build_setup(out_dir: Path) -> Path:
     generate_setup.write_setup_headers(out_dir)
     for name in KERNEL_SOURCES + SETUP_SOURCES:
         shutil.copyfile(KERNEL_DIR / name, out_dir / name)
-    library = out_dir / setup_library_filename()
-    cmd = [*_compiler(), *KERNEL_CFLAGS, "-o", str(library), str(out_dir / "drive_setup.c"),
-           str(out_dir / "drive_kernel.c"), "-lm"]
-    try:
-        run = subprocess.run(cmd, cwd=out_dir, capture_output=True, text=True)
-    except OSError as exc:
-        raise KernelBuildError(f"cannot run the C compiler {cmd[0]!r}: {exc}") from exc
-    if run.returncode != 0:
-        raise KernelBuildError(f"compiling the drive setup failed ({' '.join(cmd)}):\n"
-                               f"{run.stderr.strip() or run.stdout.strip()}")
-    return library
+    return compile_library(out_dir / setup_library_filename(),
+                           [out_dir / "drive_setup.c", out_dir / "drive_kernel.c"], "the drive setup")
 
 
 class CompiledSetup:
