@@ -110,8 +110,10 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     _p("table.inertia", "Real", 46.101, "kg.m2",
        description="Inertia I2 of the large gear plus rotary table (and workpiece).", **_POS),
     # --- gear meshes ---------------------------------------------------
-    _p("mesh.backlash", "Real", 0.0, "m", low=0.0, high=1e-3,
-       description="Half-gap b of both gear meshes along the line of action (dead band 2b)."),
+    _p("mesh.backlash", "Real", 188e-6, "m", low=0.0, high=1e-3,
+       description="Half-gap b of both gear meshes along the line of action (dead band 2b). Default: half "
+                   "the minimum normal backlash of ISO/TR 10064-2, j_bn,min = 2/3 (0.06 + 0.0005 a + 0.03 m_n) mm "
+                   "= 0.376 mm for the 648 mm centre distance and module 6."),
     _p("mesh.dampingRatio", "Real", 0.05, "1", low=0.0, high=2.0,
        description="Mesh damping ratio zeta = c / (2 m_e omega_0) (paper Table 1); sets c."),
     _p("mesh.dampingInGap", "Boolean", False,
@@ -173,8 +175,9 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     _p("motor.viscousDamping", "Real", 0.0, "N.m.s/rad", low=0.0,
        description="Viscous loss of motor and worm bearings, each chain."),
     # --- preload -------------------------------------------------------
-    _p("preload.assemblyForce", "Real", 2000.0, "N", low=0.0, high=1e6,
-       description="Assembly force F_0 of the axial preload spring that pushes the worms apart (mode 1)."),
+    _p("preload.assemblyForce", "Real", 5000.0, "N", low=0.0, high=1e6,
+       description="Assembly force F_0 of the axial preload spring that pushes the worms apart (mode 1). "
+                   "The default closes the default gear-mesh gap (3.0 kN) and leaves 1.14 kN of gear-mesh preload."),
     _p("preload.stiffness", "Real", 2e6, "N/m", low=0.0, high=1e10,
        description="Stiffness k_p of the axial preload spring between the worms."),
     # --- table bearing friction ----------------------------------------

@@ -30,9 +30,31 @@ def minimum_preload(k, preload_stiffness: float, max_load: float) -> dict:
     k_path = 1.0 / (1.0 / k.k_w + (k.r_wh / k.r1) ** 2 / k.k_m)
     k_axial = k.k_ax + 2.0 * preload_stiffness
     gamma = (k.r_wh / k.r1) * k_path / (k_axial + k_path)
-    f_gap = k_axial * k.r_wh * k.b / k.r1
+    f_gap = gap_closing_force(k, preload_stiffness, k.b)
     return {"analytic_preload_N": f_gap + max_load / (2.0 * gamma * k.r2), "gap_closing_force_N": f_gap,
             "mesh_preload_per_assembly_force": gamma}
+
+
+def gap_closing_force(k, preload_stiffness: float, backlash: float) -> float:
+    """Assembly force F_gap [N] spent pushing the worms through a gear-mesh half-gap ``backlash`` [m].
+
+    The worm travels z_gap = r_wh b / r1 axially before its path carries
+    force, against its axial support and the spring: F_gap = (k_ax + 2 k_p) z_gap.
+    """
+    return (k.k_ax + 2.0 * preload_stiffness) * k.r_wh * backlash / k.r1
+
+
+def assembly_force_for_gap(k, preload_stiffness: float, backlash: float, reference_force: float,
+                           reference_backlash: float) -> float:
+    """Assembly force F_0 [N] that gives a half-gap ``backlash`` [m] the gear-mesh preload of a reference drive.
+
+    The reference is assembled with ``reference_force`` [N] at
+    ``reference_backlash`` [m].  P0 = gamma (F_0 - F_gap(b)) with gamma
+    independent of b, so equal preloads need F_0 - F_gap(b) equal: the fitter
+    tightens the nuts further by the force that closes the extra gap.
+    """
+    return reference_force + (gap_closing_force(k, preload_stiffness, backlash)
+                              - gap_closing_force(k, preload_stiffness, reference_backlash))
 
 
 def separation_load(k, mesh_preload: float) -> float:

@@ -22,8 +22,8 @@ from harness.units import ARCSEC_PER_RAD
 #: (label, FMU parameters, load amplitude T [N.m])
 CASES = (
     ("conventional single worm, b = 10 um", {"drive.mode": 0, "mesh.backlash": 10e-6}, 200.0),
-    ("double worm, preload 2000 N, b = 10 um", {"drive.mode": 1, "mesh.backlash": 10e-6}, 200.0),
-    ("double worm, load above the preload", {"drive.mode": 1, "mesh.backlash": 10e-6}, 2000.0),
+    ("double worm, defaults: b = 188 um, 5000 N", {"drive.mode": 1}, 200.0),
+    ("double worm, load above the preload", {"drive.mode": 1}, 2000.0),
 )
 RAMP, HOLD, STEP = 0.1, 0.05, 1e-3  # s
 

@@ -30,11 +30,13 @@ from harness.metrics.iso230 import rotary_targets
 from harness.metrics.keys import REVERSAL
 from harness.progress import ProgressCallback
 from harness.servo.defaults import CONTROL_STEP, LOOPS, default_controller
-from harness.servo.drives import make_config
+from harness.servo.drives import ALIASES, DRIVES, make_config
 
-#: Drives of the matrix: preloaded double worm (plain and with friction feed-forward), electrical
-#: bias, conventional b = 0 / 5 / 20 um.
-MATRIX_DRIVES = ("double", "double-ff", "ebias", "single-b0", "single-b5", "single-b20")
+#: Drives of the matrix: preloaded double worm (plain and with friction feed-forward) at the default
+#: gear-mesh gap, and every drive (those two, electrical bias, conventional) at half-gaps of 0, 5 and 20 um.
+MATRIX_DRIVES = tuple(name for name in DRIVES if name not in ALIASES)
+#: The demo's drives: the default drive, then every family at a 20 um half-gap and the gapless conventional.
+DEMO_DRIVES = ("double", "double-b20", "double-ff-b20", "ebias-b20", "single-b20", "single-b0")
 
 
 @dataclass(frozen=True)

@@ -4,8 +4,20 @@
 |---|---|---|
 | ``double`` | drive.mode 1, mechanical preload (defaults) | :class:`SynchronizedPair` |
 | ``double-ff`` | the same | :class:`SynchronizedPair` with friction feed-forward |
-| ``ebias`` | drive.mode 1, preload.assemblyForce 0 | :class:`ElectricalBias`, 3 N.m |
-| ``single-b0``, ``single-b5``, ``single-b20`` | drive.mode 0, half-gap 0 / 5 / 20 um | :class:`SingleMotor` |
+| ``ebias-b*`` | drive.mode 1, preload.assemblyForce 0 | :class:`ElectricalBias`, 3 N.m |
+| ``single-b*`` | drive.mode 0 | :class:`SingleMotor` |
+
+``double`` and ``double-ff`` run at the default gear-mesh half-gap
+(``mesh.backlash``, 188 um: half the minimum backlash of ISO/TR 10064-2 for
+this gear pair, docs/model.md), which their preload closes at assembly.
+Every family runs as ``<name>-b0``, ``-b5`` and ``-b20`` at half-gaps of 0, 5
+and 20 um (:data:`GAPS`), so that all drives can be compared at one
+manufacturing gap.  The mechanical-preload drives at another gap are
+assembled for the default drive's gear-mesh preload
+(:func:`equal_preload_force`): the fitter tightens the nuts by the force
+that closes the gap difference.  A drive without mechanical preload is
+built with its gap adjusted, so ``ebias`` and ``single`` come with the
+small gaps only; ``ebias`` is the 0.2 name of ``ebias-b0`` (:data:`ALIASES`).
 
 Gains come from :func:`harness.servo.design.design` (python-control, PM >= 45 deg,
 GM >= 6 dB, largest bandwidth) for the chosen loop.  Experiments run the
@@ -17,26 +29,62 @@ from __future__ import annotations
 import functools
 
 from double_worm_drive.model import DriveModel
+from double_worm_drive.parameters import defaults, validate
+from double_worm_drive.preload import assembly_force_for_gap
 
 from harness.servo.defaults import CONTROL_STEP, EXPERIMENT_STEP
 from harness.servo.design import design, design_cascade
 from harness.servo.laws import DirectionSplit, ElectricalBias, SingleMotor, SynchronizedPair
 from harness.servo.loop import LoopConfig
 
-DRIVES = {
+#: Drive families: plant overrides and torque law (the plant's gap: ``mesh.backlash``'s default).
+FAMILIES = {
     "double": ({"drive.mode": 1}, "sync"),
     "double-ff": ({"drive.mode": 1}, "sync-ff"),
     "ebias": ({"drive.mode": 1, "preload.assemblyForce": 0.0}, "bias"),
-    "single-b0": ({"drive.mode": 0, "mesh.backlash": 0.0}, "single"),
-    "single-b5": ({"drive.mode": 0, "mesh.backlash": 5e-6}, "single"),
-    "single-b20": ({"drive.mode": 0, "mesh.backlash": 20e-6}, "single"),
+    "single": ({"drive.mode": 0}, "single"),
 }
+#: Families offered at the default gap too: their mechanical preload closes it at assembly.
+AT_DEFAULT_GAP = ("double", "double-ff")
+#: Gear-mesh half-gaps [m] of the equal-gap variants ``<family>-<suffix>``.
+GAPS = {"b0": 0.0, "b5": 5e-6, "b20": 20e-6}
+#: Families whose gap variants keep the default drive's gear-mesh preload (mechanical preload).
+EQUAL_PRELOAD = ("double", "double-ff")
+#: Names of release 0.2 that now mean another drive (kept for one release): ``ebias`` ran at the
+#: then-default gap of 0.
+ALIASES = {"ebias": "ebias-b0"}
+
+#: Every named drive: the default-gap families, then each family at each of :data:`GAPS`.
+DRIVES = {}
+for _family, (_base, _law) in FAMILIES.items():
+    if _family in AT_DEFAULT_GAP:
+        DRIVES[_family] = (_base, _law)
+    for _suffix, _gap in GAPS.items():
+        DRIVES[f"{_family}-{_suffix}"] = ({**_base, "mesh.backlash": _gap}, _law)
+DRIVES.update({alias: DRIVES[name] for alias, name in ALIASES.items()})
+#: Gap variants whose assembly force :func:`make_config` sets by :func:`equal_preload_force`.
+_PRELOAD_FOR_GAP = frozenset(f"{family}-{suffix}" for family in EQUAL_PRELOAD for suffix in GAPS)
 CONTROLLERS = ("pid", "cascade")
 BIAS_TORQUE = 3.0  # N.m, electrical bias of the 'ebias' drive
 
 
 #: Torque-distribution laws by name (``make_config(..., law=...)`` overrides the drive's own).
 LAWS = ("sync", "sync-ff", "bias", "single")
+
+
+def drive_plant(drive: str, overrides: dict | None = None, internal_step: float = EXPERIMENT_STEP) -> dict:
+    """The FMU parameter overrides of a named drive (SI), with ``overrides`` on top.
+
+    A mechanical-preload gap variant gets :func:`equal_preload_force` unless
+    ``overrides`` sets ``preload.assemblyForce``.
+    """
+    if drive not in DRIVES:
+        raise ValueError(f"unknown drive {drive!r}; choose from {', '.join(DRIVES)}")
+    drive = ALIASES.get(drive, drive)
+    plant = {**DRIVES[drive][0], **(overrides or {}), "solver.internalStep": internal_step}
+    if drive in _PRELOAD_FOR_GAP and "preload.assemblyForce" not in (overrides or {}):
+        plant["preload.assemblyForce"] = equal_preload_force(plant)
+    return plant
 
 
 def make_config(drive: str, loop: str, overrides: dict | None = None, step: float = CONTROL_STEP,
@@ -48,22 +96,21 @@ def make_config(drive: str, loop: str, overrides: dict | None = None, step: floa
     loop around a PI velocity loop on the motor encoder).  ``law``: a name
     from :data:`LAWS` to replace the drive's torque-distribution law.
     """
-    if drive not in DRIVES:
-        raise ValueError(f"unknown drive {drive!r}; choose from {', '.join(DRIVES)}")
+    plant = drive_plant(drive, overrides, internal_step)
+    drive = ALIASES.get(drive, drive)
     if controller not in CONTROLLERS:
         raise ValueError(f"unknown controller {controller!r}; choose from {', '.join(CONTROLLERS)}")
-    base, law_name = DRIVES[drive]
+    law_name = DRIVES[drive][1]
     if law is not None:
         if law not in LAWS:
             raise ValueError(f"unknown torque law {law!r}; choose from {', '.join(LAWS)}")
         law_name = law
-    plant = {**base, **(overrides or {}), "solver.internalStep": internal_step}
     model = DriveModel(plant, assemble=False)
     check_servo_plant(model)
     n = model.total_ratio
     key = tuple(sorted(plant.items()))
-    gains = designed_gains(key, loop, step, "pid")
-    cascade = designed_gains(key, loop, step, "cascade") if controller == "cascade" else None
+    gains = designed_gains(key, loop, step, "pid", drive)
+    cascade = designed_gains(key, loop, step, "cascade", drive) if controller == "cascade" else None
     if law_name in ("sync", "sync-ff"):
         ff = None
         if law_name == "sync-ff":
@@ -76,6 +123,19 @@ def make_config(drive: str, loop: str, overrides: dict | None = None, step: floa
         law_obj = SingleMotor()
     return LoopConfig(gains=gains, law=law_obj, loop=loop, total_ratio=n, torque_limit=torque_limit,
                       step=step, plant=plant, cascade=cascade, motors=1 if law_name == "single" else 2)
+
+
+def equal_preload_force(plant: dict) -> float:
+    """Assembly force [N] that gives ``plant`` at its gap the gear-mesh preload of the default gap and force.
+
+    Closed form (:func:`double_worm_drive.preload.assembly_force_for_gap`),
+    for the plant's own preset and stiffnesses.
+    """
+    k = DriveModel(plant, assemble=False).constants
+    values = validate(plant)
+    reference = defaults()
+    return assembly_force_for_gap(k, values["preload.stiffness"], values["mesh.backlash"],
+                                  reference["preload.assemblyForce"], reference["mesh.backlash"])
 
 
 def check_servo_plant(model: DriveModel) -> None:
@@ -106,11 +166,21 @@ def check_servo_plant(model: DriveModel) -> None:
 _SEEDED: dict = {}
 
 
-def designed_gains(plant_items: tuple, loop: str, step: float, controller: str):
-    """Designed gains for a plant, loop, step and controller: a seeded design if present, else computed (cached)."""
+#: Progress hook: ``design_hook(drive, loop, controller)`` before a design that is neither cached nor seeded
+#: (the command line installs :func:`harness.progress.design_notice`); None is silent.
+design_hook = None
+
+
+def designed_gains(plant_items: tuple, loop: str, step: float, controller: str, drive: str = "plant"):
+    """Designed gains for a plant, loop, step and controller: a seeded design if present, else computed (cached).
+
+    ``drive`` only names the plant for :data:`design_hook`.
+    """
     key = (plant_items, loop, step, controller)
     if key in _SEEDED:
         return _SEEDED[key]
+    if design_hook is not None:
+        design_hook(drive, loop, controller)
     gains = _designed(plant_items, loop, step, controller)
     _SEEDED[key] = gains
     return gains

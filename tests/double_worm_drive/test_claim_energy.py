@@ -32,8 +32,13 @@ def spin(model, table_speed):
     model.state = x
 
 
+#: No gear-mesh gap: with friction off the unscrewing worms would let the meshes open and rattle
+#: across the default gap, and each impact's force kink costs RK4 its order (that is not the claim).
+NO_GAP = {"mesh.backlash": 0.0}
+
+
 def energy_history(params, t_end=1.0, step=1e-3):
-    model = DriveModel({**FRICTIONLESS, **UNDAMPED, **params})
+    model = DriveModel({**FRICTIONLESS, **UNDAMPED, **NO_GAP, **params})
     spin(model, TABLE_SPEED)
     e0 = model.energy()
     energies, kinetic = [], []

@@ -78,7 +78,10 @@ def spectral_peaks(t, signals, rel_threshold=1e-5):
 
 @pytest.mark.parametrize("mode", [1, 0])
 def test_free_vibration_frequencies_match_eigen_analysis(mode):
-    worm = {} if mode == 1 else {"worm.frictionCoefficient": 0.0, "worm.staticFrictionCoefficient": 0.0}
+    # mode 0 runs without worm friction (see reference_frequencies) and without the gear-mesh gap,
+    # in which the unloaded conventional drive would rest with its mesh open
+    worm = {} if mode == 1 else {"worm.frictionCoefficient": 0.0, "worm.staticFrictionCoefficient": 0.0,
+                                 "mesh.backlash": 0.0}
     model = DriveModel({**SMOOTH_MESH, **UNDAMPED, **worm, "drive.mode": mode, "table.viscousDamping": 0.0})
     rng = np.random.default_rng(42)
     # small random velocities: every mode is excited, no contact opens, no friction slips

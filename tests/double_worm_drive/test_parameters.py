@@ -77,3 +77,29 @@ def test_docs_list_every_parameter_and_signal():
         assert f"| `{spec.name}` | {spec.kind} | {spec.unit or '1'} |" in text, spec.name
     for sig in INPUTS + OUTPUTS + CALCULATED:
         assert f"| `{sig.name}` | {sig.kind} | {sig.unit or '1'} |" in text, sig.name
+
+
+def test_default_gap_is_half_the_minimum_backlash_of_iso_tr_10064_2():
+    """ISO/TR 10064-2:1996, eq. for j_bn,min of industrial drives: 2/3 (0.06 + 0.0005 a + 0.03 m_n) mm.
+
+    a is the centre distance m (z1 + z2) / 2 of the default gear pair and m_n
+    its module, both in mm; ``mesh.backlash`` is the half-gap, so b = j_bn / 2.
+    """
+    d = defaults()
+    m_n = d["gear.module"] * 1e3
+    a = m_n * (d["gear.pinionTeeth"] + d["gear.wheelTeeth"]) / 2
+    j_bn_min = 2 / 3 * (0.06 + 0.0005 * a + 0.03 * m_n) * 1e-3
+    assert d["mesh.backlash"] == pytest.approx(j_bn_min / 2, rel=2e-3)
+
+
+def test_default_preload_closes_the_default_gap_with_margin():
+    """The assembly force exceeds the gap-closing force (preload.gap_closing_force) and the drive assembles closed."""
+    from double_worm_drive.model import DriveModel
+    from double_worm_drive.preload import gap_closing_force
+
+    d = defaults()
+    model = DriveModel({})
+    closing = gap_closing_force(model.constants, d["preload.stiffness"], d["mesh.backlash"])
+    assert d["preload.assemblyForce"] > 1.5 * closing
+    out = model.outputs()
+    assert out["meshA.contact"] == 1 and out["meshB.contact"] == -1

@@ -40,9 +40,9 @@ def test_a_pure_p_velocity_loop_is_not_flagged_unstable():
 
 @pytest.mark.slow
 def test_backlash_sustains_a_limit_cycle_where_the_linear_model_is_stable(plant_fmu):
-    """Fully closed cascade at its linear design: the conventional drive hunts, the anti-backlash drive does not."""
+    """Fully closed cascade at its linear design and one gap (20 um): the conventional drive hunts, the anti-backlash drive does not."""
     conv = limit_cycle_map("single-b20", "full", plant_fmu, [1.0], [1.0], LocalBackend(1), params=IDEAL)
-    anti = limit_cycle_map("double", "full", plant_fmu, [1.0], [1.0], LocalBackend(1), params=IDEAL)
+    anti = limit_cycle_map("double-b20", "full", plant_fmu, [1.0], [1.0], LocalBackend(1), params=IDEAL)
     c, a = conv["table"].iloc[0], anti["table"].iloc[0]
     assert c["status"] == "ok" and a["status"] == "ok"
     assert c["lin.stable"] and a["lin.stable"]

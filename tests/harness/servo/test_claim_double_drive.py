@@ -85,3 +85,28 @@ def test_double_drive_semi_closed_reversal_vanishes_without_table_friction(maste
     config = make_config("double", "semi", {**NO_STRIBECK, "table.coulombTorque": 0.0, "table.staticTorque": 0.0})
     result, _ = iso230_test(master, config, ISO_TARGETS, runs=2, overrun=math.radians(0.5))
     assert abs(result["B"]) < 0.05
+
+
+def test_the_preload_takes_up_the_gap_that_the_conventional_drive_loses(master):
+    """Like-for-like gaps (docs/results.md "Comparison matrix").
+
+    Closed form: a conventional drive whose motor is positioned loses the dead
+    band 2 b / r2 of its gear mesh on top of its gapless lost motion (15.2
+    arcsec at b = 20 um).  The preloaded drive, assembled for the same
+    gear-mesh preload at every gap, must lose less than a tenth of the dead
+    band of its gap, at 20 um and at the default gap (188 um).
+    """
+    from harness.experiments.positioning import lost_motion
+
+    def measured(drive):
+        result, _ = lost_motion(master, make_config(drive, "semi"), [math.radians(30.0)], repeats=1)
+        return result["lost_motion_arcsec"]
+
+    model = DriveModel({}, assemble=False)
+    def dead_band(b):
+        return 2 * b / model.constants.r2 * ARCSEC
+
+    lm = {d: measured(d) for d in ("single-b0", "single-b20", "double-b0", "double-b20", "double")}
+    assert lm["single-b20"] - lm["single-b0"] == pytest.approx(dead_band(20e-6), rel=0.03), lm
+    assert abs(lm["double-b20"] - lm["double-b0"]) < 0.1 * dead_band(20e-6), lm
+    assert abs(lm["double"] - lm["double-b0"]) < 0.1 * dead_band(model.params["mesh.backlash"]), lm
