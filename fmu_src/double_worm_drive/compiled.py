@@ -29,7 +29,7 @@ from pathlib import Path
 
 from . import integrator
 from .constants import DriveConstants
-from .integrator import DivergenceError, stable_step_limit
+from .integrator import DivergenceError
 from .kernel import generate
 from .signals import OUTPUTS
 
@@ -47,6 +47,8 @@ KERNEL_CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-f
 
 # drive_status of drive_kernel.h
 _DOMAIN_ERROR, _OVERFLOW = 1, 2
+#: drive_status of drive_advance when the step gained energy the inputs did not supply (DRIVE_UNBALANCED).
+_UNBALANCED = 4
 
 #: Names of the kernel's outputs array: signals.OUTPUTS, then the diagnostics equations.outputs adds.
 VALUE_NAMES = tuple(s.name for s in OUTPUTS) + generate.DIAGNOSTICS
@@ -253,7 +255,8 @@ class CompiledStepper:
         self._advance = library.cdll.drive_advance
         self._outputs = library.cdll.outputs
         self._energy = library.cdll.energy
-        #: drive_status of the last advance: 0 ok, 1 math.sin/cos of an infinite argument, 3 diverged.
+        #: drive_status of the last advance: 0 ok, 1 math.sin/cos of an infinite argument, 3 diverged,
+        #: 4 energy gained that the inputs did not supply.
         self.last_status = 0
 
     def _load(self, x, slip, inputs=None) -> None:
@@ -277,11 +280,7 @@ class CompiledStepper:
         self._load(x, slip, inputs)
         self.last_status = self._advance(self._k_ref, self._x, self._slip, self._inputs, hh, n)
         if self.last_status != 0:
-            # the message of integrator.advance, word for word
-            raise DivergenceError(
-                f"state diverged within the step (internal step {hh:.3e} s; the stability limit of RK4 "
-                f"is about 2.8/omega_max = {stable_step_limit(omega_max):.3e} s); reduce solver.internalStep "
-                "or set it to 0 for the automatic rule")
+            raise DivergenceError(integrator.divergence_message(hh, omega_max, self.last_status == _UNBALANCED))
         new_slip = list(slip)
         new_slip[:self.n_slips] = self._slip[:self.n_slips]
         return self._x[:self.n_states], new_slip

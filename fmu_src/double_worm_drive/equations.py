@@ -115,6 +115,25 @@ def update_slip(k, x, slip) -> list:
     return slip
 
 
+def input_work(k, x0, x1, inputs) -> float:
+    """Work [J] of the held input torques (motor A, motor B, table load [N.m]) from state x0 to x1.
+
+    Each torque times the travel of the coordinate it acts on: the worm
+    shaft phi, or with rigid worm stages the small gear through i_w, and the table.
+    """
+    TA, TB, TL = inputs
+    w = TL * (x1[0] - x0[0])
+    chain_size = 1 if k.rigid else 3
+    for c in range(k.n_chains):
+        base = 2 + 2 * c * chain_size
+        Tm = TA if c == 0 else TB
+        if k.rigid:
+            w += k.i_w * Tm * (x1[base] - x0[base])
+        else:
+            w += Tm * (x1[base] - x0[base])
+    return w
+
+
 def energy(k, x, slip) -> float:
     """Kinetic plus elastic energy [J] (preload spring relative to its assembly length)."""
     e = 0.5 * sum(m * x[2 * i + 1] ** 2 for i, m in enumerate(k.masses))

@@ -1,4 +1,4 @@
-"""Fixed-step classical RK4 with the friction return mapping, its step rule and the divergence guard.
+"""Fixed-step classical RK4 with the friction return mapping, its step rule and the divergence guards.
 
 Integer sub-step time: a communication step is split into ``n`` equal
 internal steps (:func:`substeps`); the friction elements' slip positions are
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from .equations import derivatives, update_slip
+from .equations import derivatives, energy, input_work, update_slip
 
 #: RK4 step rule constant: h <= STEP_RULE_FACTOR / omega_max.  At h omega = 0.2 the
 #: classical RK4 relative frequency error (h omega)^4 / 120 is 1.3e-5 and the amplitude
@@ -22,10 +22,39 @@ STEP_RULE_BASE = 1e-3
 DIVERGENCE_BOUND = 1e8
 #: Stability limit of classical RK4 on the imaginary axis, |h omega| <= 2 sqrt(2).
 RK4_STABILITY_LIMIT = 2.0 * math.sqrt(2.0)
+#: Energy balance of a communication step (energy-consistent meshes only): the energy may exceed its
+#: start value plus the inputs' work by at most this fraction of the step's energy scale.  Friction
+#: and damping only dissipate and RK4 inside its stability limit is dissipative, so a stable step
+#: shows no excess (docs/model.md "Integrator"); an unstable one grows by orders of magnitude.
+PASSIVITY_TOLERANCE = 1e-4
+#: Smallest energy scale [J] of that balance, for the rounding of the energy terms near rest.
+PASSIVITY_FLOOR = 1e-9
 
 
 class DivergenceError(RuntimeError):
-    """The state became non-finite or unbounded during integration."""
+    """The state became non-finite or unbounded, or gained energy no input supplied, during integration."""
+
+
+def divergence_message(hh: float, omega_max: float, unbalanced: bool = False) -> str:
+    """The message of a :class:`DivergenceError` at internal step ``hh`` [s] (the C FMU logs it word for word)."""
+    cause = (": the energy rose above its start value plus the work of the inputs" if unbalanced else "")
+    return (f"state diverged within the step{cause} (internal step {hh:.3e} s; the stability limit of RK4 "
+            f"is about 2.8/omega_max = {stable_step_limit(omega_max):.3e} s); reduce solver.internalStep "
+            "or set it to 0 for the automatic rule")
+
+
+def energy_gained(k, x0, slip0, x1, slip1, inputs) -> bool:
+    """True if the energy at (x1, slip1) exceeds that at (x0, slip0) plus the inputs' work, beyond the tolerance.
+
+    With the inputs held, the work is exact (:func:`.equations.input_work`)
+    and every other element is conservative or dissipative, so
+    E1 - E0 - W <= 0 up to the integration error.  The energy scale is the
+    largest of |E0|, |E1|, |W| and :data:`PASSIVITY_FLOOR` [J].
+    """
+    e0, e1 = energy(k, x0, slip0), energy(k, x1, slip1)
+    w = input_work(k, x0, x1, inputs)
+    scale = max(abs(e0), abs(e1), abs(w), PASSIVITY_FLOOR)
+    return not e1 - e0 - w <= PASSIVITY_TOLERANCE * scale
 
 
 def automatic_step(omega_max: float) -> float:
@@ -74,19 +103,20 @@ def advance(k, x, slip, inputs, h, step, omega_max):
     """Integrate over one communication step ``step`` [s] with the inputs held; returns (x, slip).
 
     Raises ``DivergenceError`` if the state becomes non-finite or exceeds
-    :data:`DIVERGENCE_BOUND`; the arguments are never changed, so the
-    caller keeps the state before the step.
+    :data:`DIVERGENCE_BOUND`, or, with energy-consistent meshes, if the
+    drive gains energy that the inputs did not supply (:func:`energy_gained`:
+    friction keeps a diverging state bounded, not its energy).  The
+    arguments are never changed, so the caller keeps the state before the step.
     """
     n, hh = substeps(h, step)
+    x0, slip0 = x, slip
     try:
         for _ in range(n):
             x, slip = step_once(k, x, slip, inputs, hh)
         bad = next((i for i, v in enumerate(x) if not abs(v) <= DIVERGENCE_BOUND), None)
+        unbalanced = bad is None and k.energy_consistent and energy_gained(k, x0, slip0, x, slip, inputs)
     except (OverflowError, ValueError, ZeroDivisionError):
-        bad = -1
-    if bad is not None:
-        raise DivergenceError(
-            f"state diverged within the step (internal step {hh:.3e} s; the stability limit of RK4 "
-            f"is about 2.8/omega_max = {stable_step_limit(omega_max):.3e} s); reduce solver.internalStep "
-            "or set it to 0 for the automatic rule")
+        bad, unbalanced = -1, False
+    if bad is not None or unbalanced:
+        raise DivergenceError(divergence_message(hh, omega_max, unbalanced))
     return x, slip

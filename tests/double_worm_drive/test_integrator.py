@@ -78,3 +78,51 @@ def test_divergence_is_detected_and_the_state_restored():
             model.advance(1e-3)
     assert model.get_state() == before
     assert all(math.isfinite(v) for v in model.outputs().values())
+
+
+def _energy_excess_per_step(model, torques, steps, step=1e-3):
+    """E1 - E0 - W [J] of each communication step (W: torque x travel, exact with the inputs held)."""
+    from double_worm_drive.layout import TABLE, position
+
+    lay = model.layout
+    coords = [position(c.phi) for c in lay.chains] + [position(TABLE)]
+    excess = []
+    for i in range(steps):
+        ta, tb, tl = torques(i * step)
+        model.set_inputs(ta, tb, tl)
+        x0, e0 = model.state, model.energy()
+        model.advance(step)
+        x1, e1 = model.state, model.energy()
+        work = sum(t * (x1[j] - x0[j]) for t, j in zip([ta, tb][:len(lay.chains)] + [tl], coords))
+        excess.append(e1 - e0 - work)
+    return excess
+
+
+@pytest.mark.parametrize("mode", [1, 0])
+def test_a_stable_step_with_friction_never_gains_energy(mode):
+    """Passivity: friction, damping and the contact-only mesh damping only dissipate, so with the inputs
+    held over a step E1 - E0 <= W (the energy balance the run-time guard relies on).  The work here is
+    computed from the state, independently of ``equations.input_work``."""
+    model = DriveModel({"drive.mode": mode})
+    excess = _energy_excess_per_step(
+        model, lambda t: (3 * math.sin(20 * t), 3 * math.sin(20 * t), 200 * math.sin(7 * t)), 300)
+    scale = max(abs(model.energy()), 1e-9)
+    assert max(excess) <= 1e-9 * scale, max(excess)
+
+
+def test_divergence_held_bounded_by_friction_is_caught_by_the_energy_balance():
+    """Issue: with friction the state of an unstable run stays bounded while its energy explodes.
+
+    10 % beyond RK4's limit 2 sqrt(2) / omega_max (past the initialization check) and no input at
+    all, the drive must be stopped for gaining energy before any state entry nears the magnitude
+    bound, and the state before the step kept.
+    """
+    model = DriveModel()
+    model.h = 1.1 * 2 * math.sqrt(2) / model.omega_max
+    with pytest.raises(DivergenceError, match="energy rose above its start value") as info:
+        for _ in range(2000):
+            before = model.get_state()
+            model.advance(1e-3)
+    assert model.get_state() == before
+    assert max(abs(v) for v in model.state) < 1e-3 * 1e8  # far from the magnitude bound
+    assert "2.8/omega_max" in str(info.value)

@@ -462,6 +462,24 @@ void update_slip(const drive_constants *k, const double *x, double *slip)
     }
 }
 
+/* equations.input_work: work [J] of the held input torques from x0 to x1. */
+double input_work(const drive_constants *k, const double *x0, const double *x1, const double *inputs)
+{
+    const int chain_size = k->rigid ? 1 : 3;
+    double w = inputs[2] * (x1[0] - x0[0]);
+    int c;
+
+    for (c = 0; c < k->n_chains; ++c) {
+        const int base = 2 + 2 * c * chain_size;
+        const double Tm = c == 0 ? inputs[0] : inputs[1];
+        if (k->rigid)
+            w += k->i_w * Tm * (x1[base] - x0[base]);
+        else
+            w += Tm * (x1[base] - x0[base]);
+    }
+    return w;
+}
+
 int energy(const drive_constants *k, const double *x, const double *slip, double *e_out)
 {
     static const double no_inputs[3] = {0.0, 0.0, 0.0};
@@ -600,8 +618,22 @@ int step_once(const drive_constants *k, double *x, double *slip, const double *i
     return DRIVE_OK;
 }
 
+/* integrator.energy_gained: nonzero if E1 - E0 - W exceeds the tolerance
+ * of the step's energy scale; status receives a math error of energy(). */
+static int energy_gained(const drive_constants *k, const double *x0, const double *slip0, const double *x1,
+                         const double *slip1, const double *inputs, int *status)
+{
+    double e0, e1, w, scale;
+
+    set_error(status, energy(k, x0, slip0, &e0));
+    set_error(status, energy(k, x1, slip1, &e1));
+    w = input_work(k, x0, x1, inputs);
+    scale = fmax(fmax(fmax(fabs(e0), fabs(e1)), fabs(w)), PASSIVITY_FLOOR);
+    return !(e1 - e0 - w <= PASSIVITY_TOLERANCE * scale);
+}
+
 /* integrator.advance after integrator.substeps: n_steps internal steps of
- * h, then the divergence check.  On any error x and slip are restored to
+ * h, then the divergence checks.  On any error x and slip are restored to
  * their values before the call, as the Python caller keeps its state. */
 int drive_advance(const drive_constants *k, double *x, double *slip, const double *inputs, double h,
                   long n_steps)
@@ -619,6 +651,12 @@ int drive_advance(const drive_constants *k, double *x, double *slip, const doubl
     for (i = 0; i < n && status == DRIVE_OK; ++i)
         if (!(fabs(x[i]) <= DIVERGENCE_BOUND))
             status = DRIVE_DIVERGED;
+    if (status == DRIVE_OK && k->energy_consistent) {
+        int math_status = DRIVE_OK;
+        const int gained = energy_gained(k, x0, slip0, x, slip, inputs, &math_status);
+        /* a math error there is Python's OverflowError/ValueError: divergence, as in the loop */
+        status = math_status != DRIVE_OK ? DRIVE_DIVERGED : gained ? DRIVE_UNBALANCED : DRIVE_OK;
+    }
     if (status != DRIVE_OK) {
         memcpy(x, x0, (size_t)n * sizeof *x);
         memcpy(slip, slip0, (size_t)n_slip * sizeof *slip);

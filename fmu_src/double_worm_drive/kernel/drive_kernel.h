@@ -42,7 +42,8 @@ enum drive_status {
     DRIVE_OK = 0,
     DRIVE_DOMAIN_ERROR = 1, /* math.sin/math.cos of an infinite argument (ValueError) */
     DRIVE_OVERFLOW = 2,     /* float ** 2 out of range (OverflowError) */
-    DRIVE_DIVERGED = 3      /* after the steps a state entry is non-finite or beyond DIVERGENCE_BOUND */
+    DRIVE_DIVERGED = 3,     /* after the steps a state entry is non-finite or beyond DIVERGENCE_BOUND */
+    DRIVE_UNBALANCED = 4    /* the step gained energy that the inputs did not supply (integrator.energy_gained) */
 };
 
 /* The tuple gear_mesh() returns in elements.py. */
@@ -111,6 +112,7 @@ DRIVE_API int derivatives(const drive_constants *k, const double *x, const doubl
                           double *dx, drive_forces *out);
 DRIVE_API void update_slip(const drive_constants *k, const double *x, double *slip);
 DRIVE_API int energy(const drive_constants *k, const double *x, const double *slip, double *e);
+DRIVE_API double input_work(const drive_constants *k, const double *x0, const double *x1, const double *inputs);
 /* outputs() fills y[DRIVE_N_VALUES]: signals.OUTPUTS in their order (the
  * contacts as -1.0, 0.0, 1.0), then the diagnostics of generate.DIAGNOSTICS;
  * the DRIVE_OUT_* macros name the entries. */

@@ -58,7 +58,7 @@ _TUPLE_FIELDS = {
     "masses": (("double", "masses", MAX_COORDS, None),),
 }
 
-_SOURCES = ("{constants.py (DriveConstants), layout.py, integrator.py (DIVERGENCE_BOUND),\n"
+_SOURCES = ("{constants.py (DriveConstants), layout.py, integrator.py (DIVERGENCE_BOUND, PASSIVITY_*),\n"
             "   signals.py (OUTPUTS), parameters.py (PARAMETERS)}")
 
 
@@ -150,6 +150,9 @@ def constants_header() -> str:
         f"#define DRIVE_MAX_SLIPS {MAX_SLIPS}",
         "/* integrator.DIVERGENCE_BOUND: a state entry beyond this magnitude is divergence */",
         f"#define DIVERGENCE_BOUND {_c_double(integrator.DIVERGENCE_BOUND)}",
+        "/* integrator.PASSIVITY_TOLERANCE and PASSIVITY_FLOOR [J]: the energy balance of a step */",
+        f"#define PASSIVITY_TOLERANCE {_c_double(integrator.PASSIVITY_TOLERANCE)}",
+        f"#define PASSIVITY_FLOOR {_c_double(integrator.PASSIVITY_FLOOR)}",
         "",
         "/* The array outputs() fills: signals.OUTPUTS in their order, then the",
         "   diagnostics equations.outputs also returns (kernel/generate.py DIAGNOSTICS). */",

@@ -224,12 +224,13 @@ static fmi2Status step(fs_instance *fi, fmi2Real t, fmi2Real step_size) {
                py_repr(b, step_size), py_repr(c, m->h));
         return fmi2Error;
     }
-    if (drive_advance(&m->k, m->x, m->slip, inputs, hh, n) != DRIVE_OK) {
-        /* integrator.advance's DivergenceError, word for word */
-        fs_log(fi, fmi2Error, "doStep at t = %s s, step %s s: state diverged within the step (internal step %.3e s; "
+    if ((status = drive_advance(&m->k, m->x, m->slip, inputs, hh, n)) != DRIVE_OK) {
+        /* integrator.divergence_message, word for word */
+        fs_log(fi, fmi2Error, "doStep at t = %s s, step %s s: state diverged within the step%s (internal step %.3e s; "
                "the stability limit of RK4 is about 2.8/omega_max = %.3e s); reduce solver.internalStep or set it "
-               "to 0 for the automatic rule", py_repr(a, t), py_repr(b, step_size), hh,
-               RK4_STABILITY_LIMIT / m->omega_max);
+               "to 0 for the automatic rule", py_repr(a, t), py_repr(b, step_size),
+               status == DRIVE_UNBALANCED ? ": the energy rose above its start value plus the work of the inputs" : "",
+               hh, RK4_STABILITY_LIMIT / m->omega_max);
         return fmi2Error;
     }
     if ((status = write_outputs(m, inputs)) != DRIVE_OK) {
