@@ -113,8 +113,9 @@ def _variable_meta() -> dict[str, dict]:
     return meta
 
 
-def patch_model_description(xml_bytes: bytes, meta: dict[str, dict], feedthrough: bool = True) -> bytes:
-    """Add units, ranges and InitialUnknowns to a pythonfmu modelDescription.
+def patch_model_description(xml_bytes: bytes, meta: dict[str, dict], feedthrough: bool = True,
+                            default_experiment: dict | None = None) -> bytes:
+    """Add units, ranges, InitialUnknowns and a DefaultExperiment to a pythonfmu modelDescription.
 
     ``feedthrough=False`` declares that no output depends on an input
     (``dependencies=""`` on every output), true of a sampled controller that
@@ -153,6 +154,12 @@ def patch_model_description(xml_bytes: bytes, meta: dict[str, dict], feedthrough
             ET.SubElement(u, "DisplayUnit", name=display, factor=f"{factor:.17g}")
     cosim = root.find("CoSimulation")
     root.insert(list(root).index(cosim) + 1, unit_defs)
+    if default_experiment is not None:
+        for old in root.findall("DefaultExperiment"):
+            root.remove(old)
+        # FMI 2.0 order: ..., UnitDefinitions, TypeDefinitions, LogCategories, DefaultExperiment, ...
+        anchor = next((n for n in ("LogCategories", "TypeDefinitions", "UnitDefinitions") if root.find(n) is not None))
+        root.insert(list(root).index(root.find(anchor)) + 1, ET.Element("DefaultExperiment", default_experiment))
 
     structure = root.find("ModelStructure")
     if not feedthrough:
@@ -267,16 +274,37 @@ def build_plant(out_dir: Path, package: Path = PHYSICS_PACKAGE) -> Path:
         doc = _documentation_folder(Path(tmp) / "documentation")
         raw = _build_pythonfmu(Path(package) / "slaves" / "DoubleWormDrive.py", Path(tmp), Path(package), doc,
                                compile_kernel=True, canGetAndSetFMUstate=True, canSerializeFMUstate=True)
-        return _patched_copy(raw, out_dir / "DoubleWormDrive.fmu", _variable_meta())
+        return _patched_copy(raw, out_dir / "DoubleWormDrive.fmu", _variable_meta(),
+                             default_experiment=DEFAULT_EXPERIMENT)
 
 
-def _patched_copy(raw: Path, target: Path, meta: dict, feedthrough: bool = True) -> Path:
-    """Copy the pythonfmu archive ``raw`` to ``target`` with its modelDescription patched."""
+#: DefaultExperiment of the plant FMUs (both builds) [s]: one second at the 1 kHz servo rate.
+DEFAULT_EXPERIMENT = {"startTime": "0", "stopTime": "1", "stepSize": "0.001"}
+
+#: pythonfmu's build-time modules, which pythonfmu copies into every FMU's resources/pythonfmu/.
+BUILD_TIME_MODULES = ("builder.py", "csvbuilder.py", "deploy.py", "__main__.py")
+#: resources/pythonfmu/__init__.py without the build-time imports: the slave needs only these.
+RUNTIME_INIT = (b'"""pythonfmu runtime shipped with this FMU (its build-time modules are left out)."""\n'
+                b"from ._version import __version__\n"
+                b"from .default_experiment import DefaultExperiment\n"
+                b"from .enums import Fmi2Causality, Fmi2Initial, Fmi2Variability\n"
+                b"from .fmi2slave import Fmi2Slave\n"
+                b"from .variables import Boolean, Integer, Real, String\n")
+
+
+def _patched_copy(raw: Path, target: Path, meta: dict, feedthrough: bool = True,
+                  default_experiment: dict | None = None) -> Path:
+    """Copy the pythonfmu archive ``raw`` to ``target``: modelDescription patched, build-time files left out."""
     with zipfile.ZipFile(raw) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
         for item in src.infolist():
+            folder, _, name = item.filename.rpartition("/")
+            if folder == "resources/pythonfmu" and name in BUILD_TIME_MODULES:
+                continue
             data = src.read(item.filename)
             if item.filename == "modelDescription.xml":
-                data = patch_model_description(data, meta, feedthrough)
+                data = patch_model_description(data, meta, feedthrough, default_experiment)
+            elif item.filename == "resources/pythonfmu/__init__.py":
+                data = RUNTIME_INIT
             dst.writestr(item.filename, data)
     return target
 

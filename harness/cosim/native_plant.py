@@ -48,6 +48,7 @@ from double_worm_drive.parameters import PARAMETERS
 from double_worm_drive.signals import CALCULATED, INPUTS, OUTPUTS
 
 from harness.cosim.build import (
+    DEFAULT_EXPERIMENT,
     LOOP_REFERENCE,
     LOOP_STOP,
     _variable_meta,
@@ -72,8 +73,6 @@ KERNEL_SOURCES_DIR = Path(double_worm_drive.__file__).resolve().parent / "kernel
 PLANT_SLAVE = Path(double_worm_drive.__file__).resolve().parent / "slaves" / "DoubleWormDrive.py"
 PLANT_HEADER = "double_worm_drive_variables.h"
 MODEL_IDENTIFIER = "DoubleWormDrive"
-#: DefaultExperiment of the native plant [s].
-DEFAULT_EXPERIMENT = {"startTime": "0", "stopTime": "1", "stepSize": "0.001"}
 #: Default output folder of :func:`build_native_all` / ``main``.
 DEFAULT_NATIVE_OUT = Path("dist") / "native"
 

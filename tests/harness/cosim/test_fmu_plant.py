@@ -250,3 +250,33 @@ def test_model_description_offers_the_display_units_rotary_table_users_read(plan
     var = {v.name: v for v in md.modelVariables}
     assert var["table.angle"].displayUnit == "deg" and var["drive.te"].displayUnit == "arcsec"
     assert var["meshA.te"].displayUnit == "um" and var["mesh.backlash"].displayUnit == "um"
+
+
+def test_model_description_has_the_default_experiment(plant_fmu):
+    """FMI 2.0 section 2.2.5: 0 to 1 s at the 1 kHz servo rate (the native plant declares the same)."""
+    from fmpy import read_model_description
+
+    experiment = read_model_description(str(plant_fmu)).defaultExperiment
+    assert experiment is not None
+    assert (float(experiment.startTime), float(experiment.stopTime), float(experiment.stepSize)) == (0.0, 1.0, 1e-3)
+
+
+def test_resources_ship_the_pythonfmu_runtime_without_its_build_tools(plant_fmu, controller_fmu, tmp_path):
+    """No builder, csvbuilder, deploy or CLI in resources/; the shipped runtime imports by itself."""
+    import subprocess
+    import zipfile
+
+    for fmu in (plant_fmu, controller_fmu):
+        with zipfile.ZipFile(fmu) as z:
+            names = z.namelist()
+            z.extractall(tmp_path / fmu.stem)
+        shipped = {n.rsplit("/", 1)[1] for n in names if n.startswith("resources/pythonfmu/")}
+        assert not shipped & {"builder.py", "csvbuilder.py", "deploy.py", "__main__.py"}, shipped
+        resources = tmp_path / fmu.stem / "resources"
+        script = ("import sys; sys.path.insert(0, sys.argv[1]); import pythonfmu; "
+                  "assert pythonfmu.__file__.startswith(sys.argv[1]), pythonfmu.__file__; "
+                  "from pythonfmu import Fmi2Slave, Real, Integer, Boolean, String, DefaultExperiment; "
+                  "from pythonfmu.enums import Fmi2Status, Fmi2Initial; print('ok')")
+        done = subprocess.run([sys.executable, "-c", script, str(resources)], capture_output=True, text=True,
+                              timeout=60)
+        assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr

@@ -873,6 +873,48 @@ def test_misuse_is_refused_with_fmi2Error_in_a_subprocess(native_fmu):
     run_worker("errors", native_fmu)
 
 
+#: Invalid parameters a user might pass (issue: exit 0 with two NaN rows before), and the name the error must give.
+BAD_STARTS = [("worm.leadAngle", "1.0472"), ("preset", "foo"), ("gear.pinionInertia", "-1")]
+
+
+@pytest.mark.parametrize("name, value", BAD_STARTS)
+def test_invalid_parameters_make_simulate_fmu_raise_with_the_cause(native_fmu, name, value):
+    """fmpy.simulate_fmu raises on fmi2Error from fmi2ExitInitializationMode; the log names the parameter."""
+    script = (
+        "import sys\n"
+        "from fmpy import simulate_fmu\n"
+        "from fmpy.fmi1 import FMICallException\n"
+        "messages = []\n"
+        "def logger(component, instance, status, category, message):\n"
+        "    messages.append(message.decode())\n"
+        "try:\n"
+        f"    simulate_fmu({str(native_fmu)!r}, stop_time=0.01, output_interval=1e-3,\n"
+        f"                 start_values={{{name!r}: {value if name != 'preset' else repr(value)}}}, logger=logger)\n"
+        "except FMICallException as exc:\n"
+        "    print('RAISED', exc.status, exc)\n"
+        "    print('\\n'.join(messages))\n"
+        "    sys.exit(0)\n"
+        "sys.exit('simulate_fmu returned without raising')\n")
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "RAISED 3 fmi2ExitInitializationMode" in proc.stdout, proc.stdout
+    assert f"parameter {name}" in proc.stdout and "allowed" in proc.stdout, proc.stdout
+
+
+@pytest.mark.parametrize("name, value", BAD_STARTS)
+def test_invalid_parameters_fail_the_fmpy_simulate_command(native_fmu, name, value, tmp_path):
+    """``fmpy simulate`` exits non-zero, prints the cause and writes no result file."""
+    out = tmp_path / "result.csv"
+    proc = subprocess.run([sys.executable, "-m", "fmpy.cli", "simulate",
+                           str(native_fmu), "--stop-time", "0.01", "--output-interval", "0.001",
+                           "--start-values", name, value, "--output-file", str(out)],
+                          capture_output=True, text=True, timeout=120)
+    text = proc.stdout + proc.stderr
+    assert proc.returncode != 0, text
+    assert f"parameter {name}" in text and "allowed" in text, text
+    assert not out.exists()
+
+
 def test_fmu_states_restore_the_continuation_bit_for_bit(native_fmu):
     check_states(native_fmu)
 
