@@ -5,20 +5,26 @@ and PNG plots to ``--out`` (default ``results/<experiment>/``); ``build``
 writes the FMUs and the SSP.  This module only parses: every option is
 checked by its argparse type, so bad arguments, a missing or broken FMU and
 an unwritable output folder give a one-line message and exit code 2
-(``--debug`` shows the traceback).  The commands are :mod:`harness.commands`.
+(``--debug`` shows the traceback).  Ctrl-C gives one line (what was saved,
+how to continue) and exit code 130.  The help shows docstring markup as
+plain text (:func:`plain`).  The commands are :mod:`harness.commands`.
 """
 from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 from pathlib import Path
 
 from harness import commands
 from harness.cosim.master import DEFAULT_FMU, require_fmu
+from harness.progress import design_notice, end_line
 from harness.servo.defaults import DEFAULT_CONTROLLER, LOOPS
 
 PROG = "python -m harness"
+#: Exit code after Ctrl-C (128 + SIGINT, as a shell reports it).
+INTERRUPTED = 130
 
 
 class _Parser(argparse.ArgumentParser):
@@ -28,8 +34,34 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+#: reStructuredText inline markup -> its text: roles (:func:`~a.b` -> b), ``literals``, `refs`, *emphasis*.
+_RST = ((re.compile(r":[A-Za-z]+(?::[A-Za-z]+)?:`~([^`]*?)`"), lambda m: m.group(1).rsplit(".", 1)[-1]),
+        (re.compile(r":[A-Za-z]+(?::[A-Za-z]+)?:`([^`]*?)`"), lambda m: m.group(1)),
+        (re.compile(r"``([^`]+)``"), lambda m: m.group(1)),
+        (re.compile(r"`([^`]+)`_?"), lambda m: m.group(1)),
+        (re.compile(r"(?<![\w*])\*\*?(?=\S)([^*]+?)(?<=\S)\*?\*(?![\w*])"), lambda m: m.group(1)))
+
+
+def plain(text: str) -> str:
+    """``text`` without reStructuredText inline markup, for the terminal (help and descriptions)."""
+    for pattern, repl in _RST:
+        text = pattern.sub(repl, text)
+    return text
+
+
 class _Help(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """Show defaults; keep the descriptions' line breaks."""
+    """Show defaults; keep the descriptions' line breaks; print docstring markup as plain text."""
+
+    def _format_text(self, text):
+        """Plain text; a paragraph written as one long line is wrapped, other line breaks are kept."""
+        import textwrap
+
+        width = max(self._width - self._current_indent, 40)
+        paragraphs = [p if "\n" in p.strip() else textwrap.fill(p.strip(), width) for p in plain(text).split("\n\n")]
+        return super()._format_text("\n\n".join(paragraphs))
+
+    def _get_help_string(self, action):
+        return plain(super()._get_help_string(action) or "")
 
 
 # --------------------------------------------------------------------------- argument types
@@ -123,10 +155,50 @@ def fmu_file(text: str) -> Path:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+# --------------------------------------------------------------------------- Ctrl-C
+def _inside_fmu_call(frame) -> bool:
+    """True if ``frame`` runs inside an FMI call (fmpy's wrappers or the Python FMU code they call)."""
+    import fmpy
+
+    root = str(Path(fmpy.__file__).parent)
+    while frame is not None:
+        if frame.f_code.co_filename.startswith(root):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _on_sigint(signum, frame) -> None:
+    """Ctrl-C: ``KeyboardInterrupt`` in harness code, never inside an FMI call.
+
+    A pythonfmu FMU runs its Python code in this thread; an exception raised
+    there makes the instance fail fatally (and the process crash at exit).
+    Inside such a call the interrupt is delivered again 10 ms later, until
+    the call has returned.
+    """
+    if _inside_fmu_call(frame):
+        import _thread
+        import threading
+
+        threading.Timer(0.01, _thread.interrupt_main).start()
+        return
+    raise KeyboardInterrupt
+
+
+def _install_sigint():
+    """Install :func:`_on_sigint`; returns the previous handler (None outside the main thread)."""
+    import signal
+
+    try:
+        return signal.signal(signal.SIGINT, _on_sigint)
+    except ValueError:  # not the main thread: leave Ctrl-C as it is
+        return None
+
+
 # --------------------------------------------------------------------------- the parser
 def build_parser() -> argparse.ArgumentParser:
     """The CLI's parser: every subcommand and its validated options."""
-    from harness.experiments.matrix import MATRIX_DRIVES
+    from harness.experiments.matrix import DEMO_DRIVES, MATRIX_DRIVES
     from harness.servo.drives import DRIVES
 
     parser = _Parser(prog=PROG, description="The double worm-gear rotary-table drive: FMU builds, closed-loop "
@@ -136,8 +208,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    def command(name, help_text, func, fmu=True, out=True):
-        p = sub.add_parser(name, help=help_text, description=help_text, formatter_class=_Help)
+    def command(name, help_text, func, fmu=True, out=True, details=""):
+        description = f"{help_text}\n\n{details}" if details else help_text
+        p = sub.add_parser(name, help=help_text, description=description, formatter_class=_Help)
         if fmu:
             p.add_argument("--fmu", type=fmu_file, default=str(DEFAULT_FMU), help="plant FMU")
         if out:
@@ -145,8 +218,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.set_defaults(func=func)
         return p
 
-    def matrix_args(p, default_jobs):
-        p.add_argument("--drives", type=names(list(DRIVES)), default=list(MATRIX_DRIVES),
+    def matrix_args(p, default_jobs, drives=MATRIX_DRIVES):
+        p.add_argument("--drives", type=names(list(DRIVES)), default=list(drives),
                        help="comma-separated drives")
         p.add_argument("--loops", type=names(list(LOOPS)), default=list(LOOPS), help="comma-separated loops")
         p.add_argument("--jobs", type=at_least(1), default=default_jobs, help="worker processes")
@@ -166,7 +239,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     demo = command("demo", "table-load reversal and the short comparison matrix (about 35 s)",
                    commands.cmd_demo)
-    matrix_args(demo, 2)
+    matrix_args(demo, 2, DEMO_DRIVES)
 
     lm = command("lost-motion", "approach positions from both sides; lost motion in arcsec (about 4 s)",
                  commands.cmd_lost_motion)
@@ -190,7 +263,7 @@ def build_parser() -> argparse.ArgumentParser:
     rev.add_argument("--band", type=positive, default=1.0,
                      help="error band [arcsec] that ends a reversal's window (else the next reversal ends it)")
 
-    pre = command("preload", "preload sufficiency: lost motion under steady + alternating table load (minutes)",
+    pre = command("preload", "preload sufficiency: lost motion under steady + alternating table load (about 3 s)",
                   commands.cmd_preload)
     pre.add_argument("--preloads", type=number_list(non_negative), default="500,800,1000,1100,1200,1500,2000",
                      help="assembly forces [N], comma-separated")
@@ -201,20 +274,27 @@ def build_parser() -> argparse.ArgumentParser:
     pre.add_argument("--threshold", type=positive, default=0.5, help="lost-motion threshold [arcsec]")
 
     cmp_ = command("compare", "comparison matrix: drives x loops, lost motion, reversal, ISO 230-2 "
-                              "(the full matrix about 3 minutes with --jobs 2)", commands.cmd_compare)
+                              "(the full matrix about 3 minutes with --jobs 2)", commands.cmd_compare,
+                   details="Ctrl-C writes compare.json and compare.md with the cells that finished.")
     matrix_args(cmp_, 1)
     cmp_.add_argument("--short", action="store_true", help="short matrix (the demo's): no ISO 230-2")
 
-    swp = command("sweep", "run the cases of a TOML file (grid or list) locally or on Dask; one table",
-                  commands.cmd_sweep)
+    swp = command("sweep", "run the cases of a TOML file (grid or list) locally or on Dask; one table "
+                           "(run time: the sum of its cases)", commands.cmd_sweep,
+                  details="The whole file is checked before any case runs: a bad case is a one-line error naming "
+                          "the case and the key, and nothing runs. Run time: about 0.2 s per simulated second "
+                          "of each case on one process, plus a few seconds per gain design, divided by --jobs. "
+                          "Ctrl-C saves the table of the finished cases; --resume runs only the rest.")
     swp.add_argument("cases", type=Path, help="TOML case file ([base], [grid], [[case]])")
     swp.add_argument("--jobs", type=at_least(1), default=1, help="local worker processes")
     swp.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786")
     swp.add_argument("--resume", action="store_true", help="skip the cases already in <out>/sweep.jsonl")
 
     tun = command("tune", "linear design, co-simulation refinement and the limit-cycle map of the gains (about 2 minutes)",
-                  commands.cmd_tune)
-    tun.add_argument("--drives", type=names(list(DRIVES)), default=["single-b20", "double"],
+                  commands.cmd_tune,
+                  details="Ctrl-C saves the table of the finished grid cases (<out>/<drive>/refine or map); "
+                          "--resume runs only the rest.")
+    tun.add_argument("--drives", type=names(list(DRIVES)), default=["single-b20", "double-b20"],
                      help="comma-separated drives")
     tun.add_argument("--loop", choices=list(LOOPS), default="full", help="loop to tune")
     tun.add_argument("--controller", choices=["pid", "cascade"], default=None,
@@ -241,17 +321,41 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    """Run one command; 0 on success, 1 when a matrix or sweep has failed rows, 2 on an error."""
-    parser = build_parser()
+    """Run one command; 0 on success, 1 when a matrix or sweep has failed rows, 2 on an error, 130 on Ctrl-C.
+
+    Gain designs that are not cached announce themselves on stderr
+    (:func:`harness.progress.design_notice`) while the command runs.
+    """
     try:
-        args = parser.parse_args(argv)
+        args = build_parser().parse_args(argv)
     except SystemExit as exc:  # --help (0) or a bad argument (2, its one line already printed)
         return int(exc.code or 0)
+    except KeyboardInterrupt:  # Ctrl-C while the imports load
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return INTERRUPTED
+    from harness.servo import drives
+
+    hook, drives.design_hook = drives.design_hook, design_notice
+    sigint = _install_sigint()
     try:
         return args.func(args)
+    except KeyboardInterrupt as exc:  # Ctrl-C: one line (what was saved, how to continue) and 130
+        if args.debug:
+            raise
+        end_line()
+        text = " ".join(str(exc).split()) or "interrupted"
+        print(f"{PROG} {args.command}: {text}", file=sys.stderr)
+        return INTERRUPTED
     except Exception as exc:  # noqa: BLE001 - the CLI reports every failure in one line
         if args.debug:
             raise
+        end_line()
         text = " ".join(str(exc).split())
         print(f"{PROG} {args.command}: error: {text}", file=sys.stderr)
         return 2
+    finally:
+        drives.design_hook = hook
+        if sigint is not None:
+            import signal
+
+            signal.signal(signal.SIGINT, sigint)

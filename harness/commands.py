@@ -16,7 +16,7 @@ import numpy as np
 from harness.metrics.keys import REVERSAL_DELAY, REVERSAL_RMS, REVERSAL_SPIKE
 from harness.progress import Progress
 from harness.servo.defaults import CONTROL_STEP, default_controller
-from harness.units import ARCSEC_PER_RAD
+from harness.units import ARCSEC_PER_RAD, units_of
 
 
 #: Where ``build`` writes the FMUs and the SSP, relative to the working directory.
@@ -47,6 +47,29 @@ def out_dir(args, name: str) -> Path:
     return out
 
 
+def _missing_root(path: Path) -> Path | None:
+    """The outermost folder of ``path`` that does not exist yet (None if ``path`` exists)."""
+    root = None
+    while not path.exists() and path != path.parent:
+        root, path = path, path.parent
+    return root
+
+
+def _remove_new_dirs(out: Path, root: Path | None) -> None:
+    """Remove ``out`` and its parents up to ``root`` (the folders :func:`out_dir` created) while they are empty."""
+    if root is None:
+        return
+    path = out
+    while True:
+        try:
+            path.rmdir()
+        except OSError:
+            return
+        if path == root:
+            return
+        path = path.parent
+
+
 def _strict(value):
     """``value`` with NaN and infinities as None and numpy scalars and arrays as plain Python."""
     if isinstance(value, dict):
@@ -65,7 +88,12 @@ def _strict(value):
 
 
 def write_json(path: Path, payload: dict) -> None:
-    """Strict JSON (no NaN or Infinity: null) with the schema version, package version and command line."""
+    """Strict JSON (no NaN or Infinity: null) with the schema version, package version, command line and units.
+
+    ``units`` maps the dotted path of every numeric field to its unit
+    (:func:`harness.units.units_of`).  The old top-level ``"unit": "arcsec"``
+    of some payloads is a deprecated alias kept for this release.
+    """
     from importlib.metadata import PackageNotFoundError, version
 
     try:
@@ -78,7 +106,9 @@ def write_json(path: Path, payload: dict) -> None:
         import hashlib
 
         head["fmu_sha256"] = hashlib.sha256(Path(fmu).read_bytes()).hexdigest()
-    path.write_text(json.dumps(_strict({**head, **payload}), indent=2, allow_nan=False))
+    document = _strict({**head, **payload})
+    document["units"] = units_of(document)
+    path.write_text(json.dumps(document, indent=2, allow_nan=False))
 
 
 def cmd_demo(args) -> int:
@@ -111,8 +141,13 @@ def closed_loop(args, name: str, run):
     from harness.servo.drives import make_config
 
     controller = default_controller(args.loop, args.controller)
-    config = make_config(args.drive, args.loop, step=CONTROL_STEP, controller=controller)
-    out = out_dir(args, name)  # after the configuration: a refused one leaves no empty folder
+    new = _missing_root(args.out if args.out is not None else Path("results") / name)
+    out = out_dir(args, name)  # first: an unwritable folder fails before the seconds of gain design
+    try:
+        config = make_config(args.drive, args.loop, step=CONTROL_STEP, controller=controller)
+    except BaseException:
+        _remove_new_dirs(out, new)  # a refused configuration leaves no empty folder
+        raise
     with Master(args.fmu) as master:
         result, record = run(master, config, Progress(f"{name} {args.drive}/{args.loop}"))
     gains = config.cascade if config.cascade is not None else config.gains
@@ -152,18 +187,15 @@ def cmd_iso230(args) -> int:
 
 def cmd_reversal(args) -> int:
     from harness.experiments.tracking import reversal
-    from harness.experiments.plots import time_plot
+    from harness.experiments.plots import reversal_plot
 
     out, payload, result, record = closed_loop(args, "reversal", lambda m, c, p: reversal(
         m, c, args.kind, amplitude=math.radians(args.amplitude), cycles=args.cycles, band=args.band, progress=p))
     payload.update({"time_s": record["time"].tolist(), "reference_arcsec": (record["reference"] * ARCSEC_PER_RAD).tolist(),
                     "table_angle_arcsec": (record["table.angle"] * ARCSEC_PER_RAD).tolist()})
     write_json(out / "reversal.json", payload)
-    rec = np.zeros(len(record), dtype=[("time", float), ("tracking error", float)])
-    rec["time"] = record["time"]
-    rec["tracking error"] = (record["reference"] - record["table.angle"]) * ARCSEC_PER_RAD
-    time_plot(rec, out / "reversal.png", names=("tracking error",), ylabel="arcsec",
-              title=f"{args.kind} reversal, {args.drive}, {args.loop}-closed loop")
+    reversal_plot(result, record["time"], record["reference"] * ARCSEC_PER_RAD, record["table.angle"] * ARCSEC_PER_RAD,
+                  out / "reversal.png", f"{args.kind} reversal, {args.drive}, {args.loop}-closed loop")
     print(f"{args.drive} {args.loop}-closed {args.kind}: spike {result[REVERSAL_SPIKE]:.3f} arcsec, "
           f"delay {result[REVERSAL_DELAY] * 1e3:.1f} ms, RMS {result[REVERSAL_RMS]:.3f} arcsec "
           f"({out / 'reversal.json'})")
@@ -190,19 +222,52 @@ def cmd_preload(args) -> int:
 
 
 def cmd_compare(args) -> int:
+    from harness.cosim.backends import LocalBackend
     from harness.experiments.matrix import FULL, SHORT, compare, format_matrix
     from harness.experiments.plots import matrix_plot
 
     out = out_dir(args, "compare")
     scope = SHORT if args.short else FULL
-    rows = compare(args.fmu, args.drives, args.loops, scope, jobs=args.jobs, progress=Progress("compare"))
-    write_json(out / "compare.json", {"experiment": "compare", "fmu": str(args.fmu), "unit": "arcsec", "scope": vars(scope),
-                                       "rows": rows})
-    (out / "compare.md").write_text(format_matrix(rows, markdown=True) + "\n")
+    recorder = RowRecorder(LocalBackend(args.jobs))
+    try:
+        rows = compare(args.fmu, args.drives, args.loops, scope, progress=Progress("compare"), backend=recorder)
+    except KeyboardInterrupt:
+        cells = [(d, lp) for d in args.drives for lp in args.loops]
+        done = sorted(recorder.rows, key=lambda r: cells.index((r["drive"], r["loop"])))
+        write_compare(args, out, scope, done, interrupted=True)
+        raise KeyboardInterrupt(f"interrupted after {len(done)} of {len(cells)} cells; the partial matrix of the "
+                                f"finished cells is in {out / 'compare.json'} and compare.md") from None
+    write_compare(args, out, scope, rows)
     matrix_plot(rows, out / "compare.png")
     print(format_matrix(rows))
     print(f"({out / 'compare.json'})")
     return 0 if all(r["status"] == "ok" for r in rows) else 1
+
+
+class RowRecorder:
+    """A campaign backend that keeps every row its inner backend yields: what finished when Ctrl-C stops a run."""
+
+    def __init__(self, backend):
+        self.backend, self.rows = backend, []
+        self.name, self.jobs = backend.name, getattr(backend, "jobs", None)
+
+    def map(self, fn, payloads, fmu, designs=None):
+        """The inner backend's rows, each recorded as it arrives."""
+        for row in self.backend.map(fn, payloads, fmu, designs):
+            self.rows.append(row)
+            yield row
+
+
+def write_compare(args, out: Path, scope, rows: list[dict], interrupted: bool = False) -> None:
+    """``compare.json`` and ``compare.md``; ``interrupted``: only the cells that finished before Ctrl-C."""
+    from harness.experiments.matrix import format_matrix
+
+    payload = {"experiment": "compare", "fmu": str(args.fmu), "unit": "arcsec", "scope": vars(scope), "rows": rows}
+    if interrupted:
+        payload["interrupted"] = True
+    write_json(out / "compare.json", payload)
+    note = "\n\nInterrupted: only the cells that finished are listed.\n" if interrupted else "\n"
+    (out / "compare.md").write_text(format_matrix(rows, markdown=True) + note)
 
 
 def cmd_paper(args) -> int:
@@ -227,7 +292,7 @@ def cmd_sweep(args) -> int:
     from harness.campaigns.cases import load_cases
     from harness.campaigns.runner import run_sweep
 
-    cases = load_cases(args.cases)
+    cases = load_cases(args.cases, validate=True)  # the whole file, before anything runs or is written
     out = out_dir(args, "sweep")
     backend = backend_of(args)
     progress = Progress("sweep")
@@ -241,6 +306,16 @@ def cmd_sweep(args) -> int:
     for _, row in failed.iterrows():
         print(f"  {row['case']}: {row['status']}")
     return 0 if failed.empty else 1
+
+
+def _tune_interrupted(out: Path, summary: dict, lines: list[str], drive: str, reason: str) -> str:
+    """After Ctrl-C: ``tune.json`` and ``tune.md`` of the drives that finished; the one-line message."""
+    text = reason or f"interrupted while tuning {drive}"
+    if not summary["drives"]:
+        return text
+    write_json(out / "tune.json", {**summary, "interrupted": True})
+    (out / "tune.md").write_text("\n".join(lines) + "\n\nInterrupted: only the drives that finished are listed.\n")
+    return f"{text}; {out / 'tune.json'} holds the {len(summary['drives'])} drive(s) that finished"
 
 
 def cmd_tune(args) -> int:
@@ -277,6 +352,9 @@ def cmd_tune(args) -> int:
                 maps.append(m)
                 entry["map"] = m["summary"]
             summary["drives"][drive] = entry
+    except KeyboardInterrupt as exc:
+        reason = str(exc) if args.method == "grid" else ""  # the grid's sweep says where its rows are
+        raise KeyboardInterrupt(_tune_interrupted(out, summary, lines, drive, reason)) from None
     finally:
         getattr(backend, "close", lambda: None)()
     if maps:

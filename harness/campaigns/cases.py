@@ -10,6 +10,7 @@ import dataclasses
 import hashlib
 import itertools
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Mapping
@@ -26,6 +27,10 @@ DEFAULT_OPTIONS = {
     "rest": {"target_deg": 0.0573, "settle": 0.6, "observe": 0.6},
     "tuning": {"step_amplitude_deg": 0.01, "n_targets": 3, "runs": 2, "sine_cycles": 1},
 }
+#: Allowed values of the string options.
+OPTION_CHOICES = {"kind": ("sine", "triangle")}
+
+
 @dataclass(frozen=True)
 class Case:
     """One co-simulation: drive, loop, controller, gains, plant parameters, torque law, experiment."""
@@ -101,18 +106,13 @@ def grid(base: Mapping | Case | None = None, **axes: Iterable) -> list[Case]:
     return cases
 
 
-def load_cases(path: str | Path) -> list[Case]:
-    """Cases from a TOML file: a ``[base]`` table, an optional ``[grid]`` of axes, and/or ``[[case]]`` entries.
-
-    Every ``[[case]]`` is merged onto ``[base]``; the ``[grid]`` axes expand
-    ``[base]`` (and each ``[[case]]``) into their cartesian product.
-    """
+def _read_spec(path: Path) -> dict:
+    """The TOML document of a case file; unreadable or invalid files raise ``ValueError``."""
     try:
         import tomllib
     except ModuleNotFoundError:  # Python 3.10
         import tomli as tomllib  # type: ignore[no-redef]
 
-    path = Path(path)
     try:
         spec = tomllib.loads(path.read_text())
     except OSError as exc:
@@ -122,21 +122,198 @@ def load_cases(path: str | Path) -> list[Case]:
     bad = sorted(set(spec) - {"base", "grid", "case"})
     if bad:
         raise ValueError(f"case file {path}: unknown table(s) {', '.join(bad)}; allowed: base, grid, case")
+    return spec
+
+
+def _entry_dict(base: Mapping, entry: Mapping, where: str) -> dict:
+    """``entry`` merged onto ``base`` (its gains, params and options tables key by key)."""
+    d = json.loads(json.dumps(base))
+    for k, v in entry.items():
+        if k in ("gains", "params", "options"):
+            if not isinstance(v, Mapping):
+                raise ValueError(f"{where}: {k} must be a table, got {v!r}")
+            d[k] = {**d.get(k, {}), **v}
+        else:
+            d[k] = v
+    return d
+
+
+def _expand(path: Path) -> list[tuple[Case, str]]:
+    """Every case of a case file with where it comes from (``[[case]] 2``, ``grid drive='double'``)."""
+    spec = _read_spec(path)
     base = spec.get("base", {})
     axes = spec.get("grid", {})
+    for name, values in axes.items():
+        if not isinstance(values, list) or not values:
+            raise ValueError(f"case file {path}: grid axis {name!r} must be a non-empty list, got {values!r}")
     entries = spec.get("case") or [{}]
     cases = []
-    for entry in entries:
-        d = json.loads(json.dumps(base))
-        for k, v in entry.items():
-            if k in ("gains", "params", "options"):
-                d[k] = {**d.get(k, {}), **v}
-            else:
-                d[k] = v
-        cases += grid(d, **axes) if axes else [Case.from_dict(d)]
+    for j, entry in enumerate(entries, 1):
+        where = f"[[case]] {j}" if spec.get("case") else "[base]"
+        try:
+            d = _entry_dict(base, entry, where)
+            expanded = grid(d, **axes) if axes else [Case.from_dict(d)]
+        except ValueError as exc:
+            raise ValueError(f"case file {path}: {where}: {exc}") from None
+        combos = itertools.product(*axes.values()) if axes else [()]
+        for case, combo in zip(expanded, combos):
+            label = ", ".join(f"{n}={v!r}" for n, v in zip(axes, combo))
+            cases.append((case, f"{where}, grid {label}" if label else where))
     if not cases:
         raise ValueError(f"case file {path} defines no cases")
     return cases
+
+
+def load_cases(path: str | Path, validate: bool = False) -> list[Case]:
+    """Cases from a TOML file: a ``[base]`` table, an optional ``[grid]`` of axes, and/or ``[[case]]`` entries.
+
+    Every ``[[case]]`` is merged onto ``[base]``; the ``[grid]`` axes expand
+    ``[base]`` (and each ``[[case]]``) into their cartesian product.  With
+    ``validate`` every case is checked before any runs (:func:`case_problems`):
+    the first problem raises ``ValueError`` in one line naming the case (its
+    number and where in the file it comes from) and the offending key.
+    """
+    path = Path(path)
+    expanded = _expand(path)
+    if validate:
+        check_cases(expanded, source=str(path))
+    return [case for case, _ in expanded]
+
+
+# --------------------------------------------------------------------------- validating cases
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _option_problem(name: str, value, default) -> str | None:
+    """Why ``value`` cannot be option ``name`` whose default is ``default`` (same JSON type), else None."""
+    if isinstance(default, str):
+        choices = OPTION_CHOICES.get(name)
+        if not isinstance(value, str) or (choices and value not in choices):
+            return f"expected {' or '.join(map(repr, choices)) if choices else 'a string'}, got {value!r}"
+    elif isinstance(default, list):
+        if not isinstance(value, list) or not value or not all(_is_number(v) for v in value):
+            return f"expected a non-empty list of finite numbers, got {value!r}"
+    elif not _is_number(value):
+        return f"expected a finite number, got {value!r}"
+    return None
+
+
+def _plant_problems(case: Case, base: Mapping) -> list[tuple[str, str]]:
+    """Unknown FMU parameter names and out-of-range values of ``case.params`` on the drive's ``base``."""
+    from double_worm_drive.parameters import SPECS, validate
+
+    from harness.servo.defaults import EXPERIMENT_STEP
+
+    found = []
+    for name, value in case.params.items():
+        if name not in SPECS:
+            found.append((f"params.{name}", f"unknown FMU parameter {name!r} (docs/model.md lists them)"))
+            continue
+        try:
+            SPECS[name].check(value)
+        except ValueError as exc:
+            found.append((f"params.{name}", str(exc)))
+    if not found:
+        try:
+            validate({**base, **case.params, "solver.internalStep": EXPERIMENT_STEP})
+        except ValueError as exc:
+            found.append(("params", str(exc)))
+    return found
+
+
+def _name_problems(case: Case) -> list[tuple[str, str]]:
+    """Unknown drive, loop, controller, torque law or experiment; a step that is not a positive number."""
+    from harness.servo.defaults import LOOPS
+    from harness.servo.drives import CONTROLLERS, DRIVES, LAWS
+
+    checks = (("drive", case.drive, DRIVES, "drive"), ("loop", case.loop, LOOPS, "loop"),
+              ("controller", case.controller, CONTROLLERS, "controller"), ("law", case.law, LAWS, "torque law"),
+              ("experiment", case.experiment, EXPERIMENTS, "experiment"))
+    found = [(key, f"unknown {what} {value!r}; choose from {', '.join(choices)}")
+             for key, value, choices, what in checks
+             if value not in choices and not (value is None and key in ("controller", "law"))]
+    if not _is_number(case.step) or case.step <= 0:
+        found.append(("step", f"expected a positive number of seconds, got {case.step!r}"))
+    return found
+
+
+def _options_problems(case: Case) -> list[tuple[str, str]]:
+    """Option names the experiment does not have, and values of the wrong type."""
+    defaults = DEFAULT_OPTIONS.get(case.experiment)
+    if defaults is None:
+        return []  # an unknown experiment is reported by _name_problems
+    found = []
+    for name, value in case.options.items():
+        if name not in defaults:
+            found.append((f"options.{name}", (f"unknown option {name!r} for experiment {case.experiment!r}; "
+                                              f"allowed: {', '.join(defaults)}")))
+        elif (why := _option_problem(name, value, defaults[name])) is not None:
+            found.append((f"options.{name}", why))
+    return found
+
+
+def _gain_problems(case: Case) -> list[tuple[str, str]]:
+    """Gain names the case's controller does not have, and values that are not finite numbers."""
+    from harness.servo.controllers import CascadeGains, PIDGains
+
+    controller = case.controller or DEFAULT_CONTROLLER.get(case.loop)
+    if controller not in ("pid", "cascade"):
+        return []  # an unknown loop or controller is reported by _name_problems
+    allowed = [f.name for f in dataclasses.fields(CascadeGains if controller == "cascade" else PIDGains)]
+    found = []
+    for name, value in case.gains.items():
+        if name not in allowed:
+            found.append((f"gains.{name}", (f"unknown gain {name!r} for the {controller} controller; "
+                                            f"allowed: {', '.join(allowed)}")))
+        elif not _is_number(value):
+            found.append((f"gains.{name}", f"expected a finite number, got {value!r}"))
+    return found
+
+
+def case_problems(case: Case) -> list[tuple[str, str]]:
+    """What stops ``case`` from running, as ``(key, message)`` pairs; empty when it can run.
+
+    Checked without running anything: the drive, loop, controller, torque
+    law and experiment names, the step (a positive number [s]), the option
+    names and their types (:data:`DEFAULT_OPTIONS`), the gain names of the
+    controller and their values (finite numbers), and the FMU parameter names
+    and values on the drive's plant (:func:`double_worm_drive.parameters.validate`).
+    """
+    from harness.servo.drives import DRIVES
+
+    found = _name_problems(case) + _options_problems(case) + _gain_problems(case)
+    if case.drive in DRIVES:
+        found += _plant_problems(case, DRIVES[case.drive][0])
+    return found
+
+
+def check_cases(cases: Iterable, source: str = "cases") -> None:
+    """Raise ``ValueError`` (one line) naming the first invalid case and key, and how many more are invalid.
+
+    ``cases``: :class:`Case` objects or ``(case, where)`` pairs, ``where``
+    saying where in a file the case comes from.  Duplicate cases are invalid
+    too (a sweep keys its rows by case).
+    """
+    pairs = [c if isinstance(c, tuple) else (c, "") for c in cases]
+    bad = []
+    seen: dict = {}
+    for i, (case, where) in enumerate(pairs, 1):
+        problems = case_problems(case)
+        if case.key in seen and not problems:
+            problems = [("case", f"duplicate of case {seen[case.key]} (same inputs, key {case.key})")]
+        seen.setdefault(case.key, i)
+        if problems:
+            bad.append((i, where, problems))
+    if not bad:
+        return
+    i, where, problems = bad[0]
+    key, message = problems[0]
+    total = sum(len(p) for _, _, p in bad)
+    tail = f" ({len(bad)} invalid case(s), {total} problem(s) in all; nothing was run)" if total > 1 else \
+        " (nothing was run)"
+    label = f" ({where})" if where else ""
+    raise ValueError(f"{source}: case {i} of {len(pairs)}{label}: {key}: {message}{tail}")
 
 
 def case_options(case: Case) -> dict:

@@ -9,7 +9,10 @@ A failing case is a row; it never stops the sweep.
 Results stream to ``<out>/sweep.jsonl`` as cases finish; ``resume=True``
 skips the cases that finished ``ok`` in that file (failed ones run again).
 At the end the table is written as ``sweep.csv`` and, if pyarrow is
-installed, ``sweep.parquet`` (:mod:`harness.campaigns.tables`).
+installed, ``sweep.parquet`` (:mod:`harness.campaigns.tables`).  Ctrl-C
+stops the sweep, saves the table of the cases that finished and raises
+:class:`SweepInterrupted` (a ``KeyboardInterrupt``) whose message says how
+to continue (``--resume``).
 """
 from __future__ import annotations
 
@@ -168,6 +171,7 @@ def run_sweep(cases: list[Case], fmu: str | Path, backend=None, out: str | Path 
             sink.write("\n")  # end a line torn by a killed sweep, so the next row starts its own
     todo = [c for c in cases if c.key not in done]
     failed = 0
+    interrupted = False
     try:
         designs = prepare_designs(todo) if getattr(backend, "jobs", 2) != 1 else None
         for row in backend.map(case_task, [c.to_dict() for c in todo], fmu, designs):
@@ -178,12 +182,29 @@ def run_sweep(cases: list[Case], fmu: str | Path, backend=None, out: str | Path 
             failed += not str(row.get("status", "")).startswith("ok")
             if progress is not None:
                 progress(len(done) - (len(cases) - len(todo)), len(todo), failed)
+    except KeyboardInterrupt:
+        interrupted = True  # the backend has stopped its workers; keep what finished
     finally:
         if sink is not None:
             sink.close()
-    table = pd.DataFrame([done[k] for k in keys])
-    if out is not None:
+    table = pd.DataFrame([done[k] for k in keys if k in done])
+    if out is not None and len(table):
         save_table(table, out)
+    if interrupted:
+        raise SweepInterrupted(_interrupted_text(len(done) - (len(cases) - len(todo)), len(todo), len(table), out))
     return table
 
 
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`run_sweep`: the finished rows are saved, and the message says how to continue."""
+
+
+def _interrupted_text(ran: int, todo: int, rows: int, out: Path | None) -> str:
+    """One line: how many cases finished, where their table is, and how to continue."""
+    text = f"interrupted after {ran} of {todo} cases"
+    if out is None:
+        return text
+    if not rows:
+        return text + f"; no case finished, nothing saved in {out}"
+    return (text + f"; the partial table of the {rows} finished cases is in {out / 'sweep.csv'}; "
+            "rerun the same command with --resume to run only the rest")

@@ -4,9 +4,12 @@
   loads the FMU once and reuses its instance for every task it runs
   (``fmi2Reset`` between runs, in :class:`harness.cosim.master.Master`).
 * :class:`DaskBackend`: a ``dask.distributed`` client (or a scheduler
-  address).  The FMU's bytes are scattered to every worker once; each worker
-  process writes them to a temporary folder (removed at exit) and keeps one
-  instance, as above.
+  address).  The FMU's bytes are scattered to every worker once per map;
+  each worker process writes them to a temporary folder and keeps one
+  instance per thread, as above.  When the map ends, every worker closes
+  those instances and removes the folder and the instances' extraction
+  folders (a task still running after Ctrl-C leaves them to the worker's
+  exit).
 
 A backend maps a *task* ``fn(payload, master)`` over payloads: ``fn`` is a
 module-level function (picklable by name) that gets the worker's
@@ -22,11 +25,14 @@ import os
 import shutil
 import tempfile
 import threading
+import uuid
 from pathlib import Path
 from typing import Callable, Iterable
 
 _WORKER: dict = {}
 _LOCK = threading.Lock()
+#: Tasks running per scattered FMU (digest) in this worker process.
+_BUSY: dict = {}
 
 #: A task: ``fn(payload, master) -> row``; ``master`` is None when this worker could not load the FMU.
 Task = Callable[[object, object], dict]
@@ -59,11 +65,29 @@ def load_error() -> str:
     return _WORKER.get("load_error", "")
 
 
-def _init_worker(fmu_path: str, designs: dict | None = None) -> None:
-    from harness.servo.drives import seed_designs
+def _init_worker(fmu_path: str, designs: dict | None = None, design_hook=None) -> None:
+    """Pool initializer: the parent's designs and design hook, Ctrl-C left to the parent, the FMU loaded."""
+    import signal
 
-    seed_designs(designs or {})
+    from harness.servo import drives
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops the pool; no traceback per worker
+    drives.seed_designs(designs or {})
+    drives.design_hook = design_hook
     worker_master(fmu_path)
+
+
+def _picklable_design_hook():
+    """This process's :data:`harness.servo.drives.design_hook` if it can go to a spawned worker, else None."""
+    import pickle
+
+    from harness.servo import drives
+
+    try:
+        pickle.dumps(drives.design_hook)
+    except Exception:  # noqa: BLE001 - a lambda or closure stays in this process
+        return None
+    return drives.design_hook
 
 
 def _run_task(args) -> dict:
@@ -72,7 +96,11 @@ def _run_task(args) -> dict:
 
 
 def _fmu_file(fmu_bytes: bytes, digest: str) -> str:
-    """This worker process's copy of a scattered FMU, written once into a folder removed at exit."""
+    """This worker process's copy of a scattered FMU, written once into a temporary folder; marks it in use.
+
+    :func:`_release_fmu` removes the folder after the map (and, as a last
+    resort, so does the exit of the worker process).
+    """
     with _LOCK:
         path = _WORKER.get(("file", digest))
         if path is None:
@@ -81,7 +109,26 @@ def _fmu_file(fmu_bytes: bytes, digest: str) -> str:
             path = str(Path(folder) / f"{digest}.fmu")
             Path(path).write_bytes(fmu_bytes)
             _WORKER[("file", digest)] = path
+        _BUSY[digest] = _BUSY.get(digest, 0) + 1
     return path
+
+
+def _release_fmu(digest: str) -> bool:
+    """Worker side, after a map: close this process's instances of a scattered FMU and remove its folders.
+
+    The instances' extraction folders go with them (``Master.close``).  Does
+    nothing while a task still uses the FMU (a cancelled map's running task;
+    the worker's exit removes those) and returns whether it released.
+    """
+    with _LOCK:
+        path = _WORKER.get(("file", digest))
+        if path is None or _BUSY.get(digest, 0):
+            return False
+        for key in [k for k in _WORKER if isinstance(k, tuple) and k[0] == path]:
+            _WORKER.pop(key).close()
+        del _WORKER[("file", digest)]
+    shutil.rmtree(Path(path).parent, ignore_errors=True)
+    return True
 
 
 def _dask_task(fn, payload, fmu_bytes: bytes, digest: str, designs: dict) -> dict:
@@ -89,7 +136,12 @@ def _dask_task(fn, payload, fmu_bytes: bytes, digest: str, designs: dict) -> dic
     from harness.servo.drives import seed_designs
 
     seed_designs(designs)
-    return fn(payload, worker_master(_fmu_file(fmu_bytes, digest)))
+    path = _fmu_file(fmu_bytes, digest)
+    try:
+        return fn(payload, worker_master(path))
+    finally:
+        with _LOCK:
+            _BUSY[digest] -= 1
 
 
 class LocalBackend:
@@ -111,7 +163,7 @@ class LocalBackend:
         import multiprocessing
 
         pool = multiprocessing.get_context("spawn").Pool(self.jobs, initializer=_init_worker,
-                                                         initargs=(str(fmu), designs))
+                                                         initargs=(str(fmu), designs, _picklable_design_hook()))
         try:
             yield from pool.imap_unordered(_run_task, args)
             pool.close()
@@ -145,17 +197,29 @@ class DaskBackend:
 
         data = Path(fmu).read_bytes()
         digest = hashlib.sha256(data).hexdigest()[:16]
-        shipped = self.client.scatter(data, broadcast=True)
-        seeded = self.client.scatter(designs or {}, broadcast=True)
+        # hash=False: a key of its own per map, so the release of the last map's copy never races this one
+        shipped = self.client.scatter(data, broadcast=True, hash=False)
+        seeded = self.client.scatter(designs or {}, broadcast=True, hash=False)
+        run = uuid.uuid4().hex[:8]  # task keys of this map only: never an earlier map's result
         futures = [self.client.submit(_dask_task, fn, p, shipped, digest, seeded, pure=False,
-                                      key=f"task-{digest}-{i}") for i, p in enumerate(payloads)]
+                                      key=f"task-{digest}-{run}-{i}") for i, p in enumerate(payloads)]
         try:
             for fut in as_completed(futures):
                 yield fut.result()
         except BaseException:
             self.client.cancel(futures)
             raise
+        finally:
+            self._release(digest)
+
+    def _release(self, digest: str) -> None:
+        """Remove every worker's copy of the FMU and its extracted instances (:func:`_release_fmu`)."""
+        try:
+            self.client.run(_release_fmu, digest)
+        except Exception:  # noqa: BLE001 - a lost worker or cluster: its process exit removes them
+            pass
 
     def close(self) -> None:
+        """Close the client if this backend opened it (from an address)."""
         if self._own:
             self.client.close()

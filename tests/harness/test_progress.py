@@ -17,3 +17,29 @@ def test_progress_line_counts_done_and_failed():
         q(k, 20)
     lines = log.getvalue().splitlines()
     assert len(lines) == 10 and lines[-1].startswith("sweep: 20/20,")
+
+
+def test_a_gain_design_that_is_not_cached_announces_itself_once(monkeypatch, capsys):
+    from harness.progress import design_notice
+    from harness.servo import drives
+    from harness.servo.controllers import PIDGains
+
+    designed = []
+    monkeypatch.setattr(drives, "_designed", lambda *key: designed.append(key) or PIDGains(kp=1.0))
+    monkeypatch.setattr(drives, "_SEEDED", {})
+    monkeypatch.setattr(drives, "design_hook", design_notice)
+    drives.make_config("single-b0", "semi")
+    drives.make_config("single-b0", "semi")  # cached: no second design, no second line
+    err = capsys.readouterr().err.splitlines()
+    assert len(designed) == 1
+    assert err == ["designing gains for single-b0/semi (pid, python-control: a few seconds) ..."]
+
+
+def test_an_interrupted_bar_line_is_ended_before_the_next_message():
+    from harness.progress import end_line
+
+    buf = io.StringIO()
+    Progress("sweep", stream=buf, tty=True)(1, 4)
+    end_line(buf)
+    end_line(buf)  # only once
+    assert buf.getvalue().endswith("s left\n") and buf.getvalue().count("\n") == 1

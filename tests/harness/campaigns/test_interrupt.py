@@ -1,0 +1,91 @@
+"""Ctrl-C during a sweep or a comparison: one line on stderr, exit code 130, the finished rows saved."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+
+from harness.campaigns.tables import read_rows
+from harness.cli import main
+
+CASES = '''
+[base]
+drive = "single-b0"
+loop = "semi"
+experiment = "step"
+[base.options]
+duration = 1.0
+[grid]
+"gains.kp" = [100.0, 150.0, 200.0, 250.0, 300.0, 350.0, 400.0, 450.0]
+'''
+#: Progress lines: what the interrupted command printed on stderr besides its one message.
+PROGRESS = ("sweep: ", "compare: ", "designing gains for ")
+
+
+def _start(argv):
+    """The CLI in its own process group, as a terminal runs it (Ctrl-C reaches every process in it)."""
+    return subprocess.Popen([sys.executable, "-m", "harness", *argv], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+
+
+def _wait_for(condition, proc, timeout=120.0):
+    t0 = time.monotonic()
+    while not condition():
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() - t0 < timeout, "the first row never came"
+        time.sleep(0.05)
+
+
+def _interrupt(proc) -> tuple[list[str], str]:
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    return [line for line in err.splitlines() if not line.startswith(PROGRESS)], err
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_ctrl_c_during_a_sweep_saves_the_finished_rows_and_resume_runs_only_the_rest(plant_fmu, tmp_path, jobs):
+    cases = tmp_path / "cases.toml"
+    cases.write_text(CASES)
+    out = tmp_path / "out"
+    jsonl = out / "sweep.jsonl"
+    argv = ["sweep", str(cases), "--fmu", str(plant_fmu), "--out", str(out), "--jobs", jobs]
+    proc = _start(argv)
+    _wait_for(lambda: jsonl.is_file() and jsonl.read_text().count("\n") >= 1, proc)
+    lines, err = _interrupt(proc)
+    assert proc.returncode == 130
+    assert len(lines) == 1, err
+    assert "interrupted after" in lines[0] and "--resume" in lines[0] and "Traceback" not in err
+    assert "designing gains for single-b0/semi" in err  # the design showed progress too
+    finished = read_rows(jsonl)
+    table = pd.read_csv(out / "sweep.csv")  # the partial table: exactly the rows that finished
+    assert 1 <= len(table) < 8 and list(table["case"]) == [r["case"] for r in finished]
+    assert (table["status"] == "ok").all()  # Ctrl-C never turns the running case into an error row
+    assert main(argv + ["--resume"]) == 0
+    rows = read_rows(jsonl)
+    assert len(rows) == 8 and len({r["case"] for r in rows}) == 8  # only the rest ran
+    assert len(pd.read_csv(out / "sweep.csv")) == 8
+
+
+@pytest.mark.slow
+def test_ctrl_c_during_compare_writes_the_finished_cells(plant_fmu, tmp_path):
+    out = tmp_path / "compare"
+    proc = _start(["compare", "--short", "--drives", "single-b0,single-b5", "--loops", "semi", "--jobs", "1",
+                   "--fmu", str(plant_fmu), "--out", str(out)])
+    seen = []
+
+    def first_cell():
+        seen.append(proc.stderr.readline())
+        return seen[-1].startswith("compare: 1/2")
+
+    _wait_for(first_cell, proc)
+    lines, err = _interrupt(proc)
+    assert proc.returncode == 130
+    assert len(lines) == 1 and "interrupted after 1 of 2 cells" in lines[0], seen + [err]
+    payload = json.loads((out / "compare.json").read_text())
+    assert payload["interrupted"] is True and [r["drive"] for r in payload["rows"]] == ["single-b0"]
+    assert "Interrupted" in (out / "compare.md").read_text()
