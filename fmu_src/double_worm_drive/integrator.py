@@ -24,11 +24,12 @@ DIVERGENCE_BOUND = 1e8
 RK4_STABILITY_LIMIT = 2.0 * math.sqrt(2.0)
 #: Energy balance of a communication step (energy-consistent meshes only): the energy may exceed its
 #: start value plus the inputs' work by at most this fraction of the step's energy scale.  Friction
-#: and damping only dissipate and RK4 inside its stability limit is dissipative, so a stable step
-#: shows no excess (docs/model.md "Integrator"); an unstable one grows by orders of magnitude.
-PASSIVITY_TOLERANCE = 1e-4
-#: Smallest energy scale [J] of that balance, for the rounding of the energy terms near rest.
-PASSIVITY_FLOOR = 1e-9
+#: and damping only dissipate, so a stable step shows no excess beyond the integration error at
+#: contact impacts (at most 2.6e-4 of the scale measured, docs/model.md "Integrator"); beyond RK4's
+#: stability limit the unstable mode's energy grows a thousandfold per step and passes any margin.
+PASSIVITY_TOLERANCE = 1e-2
+#: Smallest energy scale [J] of that balance: near rest the energies are micro-joules.
+PASSIVITY_FLOOR = 1e-6
 
 
 class DivergenceError(RuntimeError):

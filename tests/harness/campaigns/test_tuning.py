@@ -72,3 +72,23 @@ def test_grid_and_optimizer_refinement_score_by_the_documented_cost(plant_fmu):
     assert all(o["table"]["lin.pm_deg"] >= 45) and all(o["table"]["lin.gm_dB"] >= 6)
     # the optimiser's first point is the linear design, the same case as the grid's (1, 1)
     assert o["at_design"]["m.cost"] == pytest.approx(g["at_design"]["m.cost"])
+
+
+def test_hunting_in_the_gap_is_not_mistaken_for_divergence(plant_fmu):
+    """The energy-balance guard (docs/model.md "Integrator") against impacts at micro-joule energies.
+
+    The conventional drive, fully closed at half the design kv and no velocity integral, hunts in its
+    20 um gap at about 1e-4 J; a contact closing inside a step gave 2.6e-4 of the energy scale, which a
+    first margin of 1e-4 refused at t = 1.408 s.  The run must finish and find the limit cycle.
+    """
+    from harness.campaigns.cases import Case
+    from harness.campaigns.runner import run_experiment
+    from harness.campaigns.tuning import linear_design
+    from harness.cosim.master import Master
+
+    design = linear_design("single-b20", "full", None, IDEAL, 1e-3)
+    case = Case(drive="single-b20", loop="full", experiment="rest", controller=design["controller"],
+                gains={"kv": 0.5 * design["gains"]["kv"], "ki_v": 0.0}, params=IDEAL, options={}, step=1e-3)
+    with Master(plant_fmu) as master:
+        metrics = run_experiment(master, case)
+    assert metrics["limit_cycle"]
