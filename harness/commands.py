@@ -11,11 +11,10 @@ import math
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from harness.metrics.keys import REVERSAL_DELAY, REVERSAL_RMS, REVERSAL_SPIKE
 from harness.progress import Progress
 from harness.servo.defaults import CONTROL_STEP, default_controller
+from harness.strict_json import strict
 from harness.units import ARCSEC_PER_RAD, units_of
 
 
@@ -70,23 +69,6 @@ def _remove_new_dirs(out: Path, root: Path | None) -> None:
         path = path.parent
 
 
-def _strict(value):
-    """``value`` with NaN and infinities as None and numpy scalars and arrays as plain Python."""
-    if isinstance(value, dict):
-        return {str(k): _strict(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_strict(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _strict(value.tolist())
-    if isinstance(value, (np.floating, np.integer, np.bool_)):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, Path):
-        return str(value)
-    return value
-
-
 def write_json(path: Path, payload: dict) -> None:
     """Strict JSON (no NaN or Infinity: null) with the schema version, package version, command line and units.
 
@@ -106,7 +88,7 @@ def write_json(path: Path, payload: dict) -> None:
         import hashlib
 
         head["fmu_sha256"] = hashlib.sha256(Path(fmu).read_bytes()).hexdigest()
-    document = _strict({**head, **payload})
+    document = strict({**head, **payload})
     document["units"] = units_of(document)
     path.write_text(json.dumps(document, indent=2, allow_nan=False))
 

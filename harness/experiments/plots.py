@@ -7,6 +7,8 @@ positions in deg, times in s (delays in ms).
 """
 from __future__ import annotations
 
+import math
+
 from pathlib import Path
 
 import matplotlib
@@ -393,6 +395,21 @@ def _plain_tick(v: float, _pos=None) -> str:
     return f"{v:g}".replace("-", "\u2212")
 
 
+def _symlog_ticks(lo: float, hi: float, most: int = 4) -> list[float]:
+    """Decade ticks of a symmetric-log axis from ``lo`` to ``hi``: 0, +-1, +-10, ..., at most ``most`` per side.
+
+    A wide axis (a jammed drive's 1e6 arcsec) takes every k-th decade, so labels never overlap.
+    """
+    ticks = [0.0]
+    for sign, end in ((1.0, hi), (-1.0, -lo)):
+        if end <= MATRIX_LINTHRESH:
+            continue
+        top = int(math.floor(math.log10(end / MATRIX_LINTHRESH)))
+        stride = max(1, math.ceil((top + 1) / most))
+        ticks += [sign * MATRIX_LINTHRESH * 10.0 ** e for e in range(0, top + 1, stride)]
+    return sorted(ticks)
+
+
 def _panel_limits(values, symlog: bool) -> tuple[float, float]:
     """Value-axis limits with zero inside and room for the value labels (1.5 decades on symmetric-log axes)."""
     v = np.asarray([x for x in values if np.isfinite(x)] or [0.0])
@@ -417,10 +434,12 @@ def _matrix_panel(ax, rows, drives, loops, key, label, factor, symlog, fmt) -> N
         values.append(v)
         ax.barh(y, v, height * 0.92, color=LOOP_COLORS.get(r["loop"], "0.5"), gid=f"{r['drive']}/{r['loop']}")
         ax.text(v, y, f" {_value_text(v, fmt)} ", va="center", ha="left" if v >= 0 else "right", fontsize=7)
+    limits = _panel_limits(values, symlog)
     if symlog:
         ax.set_xscale("symlog", linthresh=MATRIX_LINTHRESH, linscale=0.6)
+        ax.xaxis.set_major_locator(matplotlib.ticker.FixedLocator(_symlog_ticks(*limits)))
         ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(_plain_tick))
-    ax.set_xlim(*_panel_limits(values, symlog))
+    ax.set_xlim(*limits)
     ax.axvline(0.0, color="k", lw=0.8)
     ax.grid(True, axis="x", which="major", alpha=0.3)
     ax.set_xlabel(label, fontsize=9)

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from harness.strict_json import strict
 from harness.paper import plots as paper_plots
 from harness.paper import study as ps
 
@@ -111,9 +112,17 @@ def run(out: Path, scope: PaperScope = FULL, log=print) -> dict:
         "figures": {k: str(Path(v).name) for k, v in figs.items()},
         "runtime_s": time.perf_counter() - t0,
     }
-    (out / "paper.json").write_text(json.dumps(summary, indent=1, default=_json))
+    summary["units"] = PAPER_UNITS
+    (out / "paper.json").write_text(json.dumps(strict(summary), indent=1, default=_json, allow_nan=False))
     (out / "paper.md").write_text(format_tables(summary))
     return summary
+
+
+#: Units of paper.json.  Eq. (10) is dimensionless (x in units of the length l, tau = omega_0 t), so
+#: every number is "1" (``"default"``) except the dimensional FMU runs' inputs and the run time.
+PAPER_UNITS = {"default": "1", "runtime_s": "s",
+               **{f"dimensional.{case}.{key}": unit for case in ("conventional", "preloaded")
+                  for key, unit in (("torque", "N.m"), ("speed", "rad/s"), ("mean_force", "N"))}}
 
 
 def _strip(row: dict) -> dict:

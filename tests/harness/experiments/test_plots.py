@@ -294,3 +294,13 @@ def test_plot_writers_write_pngs(tmp_path):
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not plt.get_fignums()  # the writers close their figures
     assert math.isfinite(rev["reversal_spike_arcsec"])
+
+
+def test_symlog_ticks_stay_few_when_one_cell_is_a_million_arcsec():
+    """A jammed cell (ISO A 2e6 arcsec) must not crowd the tick labels into each other."""
+    from harness.experiments.plots import _symlog_ticks
+
+    ticks = _symlog_ticks(-30.0, 6.3e7)
+    positive = [t for t in ticks if t > 0]
+    assert 0.0 in ticks and len(positive) <= 4 and max(positive) >= 1e6
+    assert _symlog_ticks(0.0, 300.0) == [0.0, 1.0, 10.0, 100.0]

@@ -45,3 +45,13 @@ def test_unwritable_output_is_a_one_line_error(tmp_path, capsys):
     assert main(["paper", "--reduced", "--out", str(blocker / "sub")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "cannot write" in err[0]
+
+
+def test_paper_json_is_strict_and_declares_its_units(reduced):
+    """Strict JSON (no NaN literal) with units: dimensionless by default, SI for the dimensional runs."""
+    text = (reduced / "paper.json").read_text()
+    summary = json.loads(text, parse_constant=lambda name: pytest.fail(f"non-strict JSON constant {name}"))
+    units = summary["units"]
+    assert units["default"] == "1" and units["runtime_s"] == "s"
+    for case in ("conventional", "preloaded"):
+        assert units[f"dimensional.{case}.torque"] == "N.m" and f"{case}" in summary["dimensional"]
