@@ -197,9 +197,11 @@ class DaskBackend:
 
         data = Path(fmu).read_bytes()
         digest = hashlib.sha256(data).hexdigest()[:16]
-        # hash=False: a key of its own per map, so the release of the last map's copy never races this one
-        shipped = self.client.scatter(data, broadcast=True, hash=False)
-        seeded = self.client.scatter(designs or {}, broadcast=True, hash=False)
+        # One scatter of a list: each item is one object (a dict would be split into one key per entry).
+        # No broadcast: the workers fetch the data with their first task; broadcast's replication step
+        # once hung the map for good.  hash=False: keys of this map only, so the release of the last
+        # map's copy never races this one.
+        shipped, seeded = self.client.scatter([data, designs or {}], hash=False)
         run = uuid.uuid4().hex[:8]  # task keys of this map only: never an earlier map's result
         futures = [self.client.submit(_dask_task, fn, p, shipped, digest, seeded, pure=False,
                                       key=f"task-{digest}-{run}-{i}") for i, p in enumerate(payloads)]

@@ -63,7 +63,8 @@ def test_ctrl_c_during_a_sweep_saves_the_finished_rows_and_resume_runs_only_the_
     assert "designing gains for single-b0/semi" in err  # the design showed progress too
     finished = read_rows(jsonl)
     table = pd.read_csv(out / "sweep.csv")  # the partial table: exactly the rows that finished
-    assert 1 <= len(table) < 8 and list(table["case"]) == [r["case"] for r in finished]
+    # with 2 workers the rows finish out of case order: the table holds the same cases
+    assert 1 <= len(table) < 8 and sorted(table["case"]) == sorted(r["case"] for r in finished)
     assert (table["status"] == "ok").all()  # Ctrl-C never turns the running case into an error row
     assert main(argv + ["--resume"]) == 0
     rows = read_rows(jsonl)
