@@ -237,7 +237,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "(about 10 s)", commands.cmd_build, fmu=False, out=False)
     b.add_argument("--out", type=Path, default=commands.DEFAULT_BUILD_OUT, help="output folder")
 
-    demo = command("demo", "table-load reversal and the short comparison matrix (about 35 s)",
+    demo = command("demo", "table-load reversal and the short comparison matrix (about 30 s)",
                    commands.cmd_demo)
     matrix_args(demo, 2, DEMO_DRIVES)
 
@@ -274,7 +274,7 @@ def build_parser() -> argparse.ArgumentParser:
     pre.add_argument("--threshold", type=positive, default=0.5, help="lost-motion threshold [arcsec]")
 
     cmp_ = command("compare", "comparison matrix: drives x loops, lost motion, reversal, ISO 230-2 "
-                              "(the full matrix about 3 minutes with --jobs 2)", commands.cmd_compare,
+                              "(the full matrix of 28 cells about 3 minutes with --jobs 2)", commands.cmd_compare,
                    details="Ctrl-C writes compare.json and compare.md with the cells that finished.")
     matrix_args(cmp_, 1)
     cmp_.add_argument("--short", action="store_true", help="short matrix (the demo's): no ISO 230-2")
@@ -290,7 +290,7 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786")
     swp.add_argument("--resume", action="store_true", help="skip the cases already in <out>/sweep.jsonl")
 
-    tun = command("tune", "linear design, co-simulation refinement and the limit-cycle map of the gains (about 2 minutes)",
+    tun = command("tune", "linear design, co-simulation refinement and the limit-cycle map of the gains (about 1 minute)",
                   commands.cmd_tune,
                   details="Ctrl-C saves the table of the finished grid cases (<out>/<drive>/refine or map); "
                           "--resume runs only the rest.")
@@ -315,7 +315,7 @@ def build_parser() -> argparse.ArgumentParser:
     tun.add_argument("--resume", action="store_true", help="skip cases already in the output's sweep.jsonl files")
 
     pap = command("paper", "the paper's dynamic study regenerated, with Floquet, Lyapunov and rattle analysis "
-                           "(about 2 minutes; --reduced about 25 s)", commands.cmd_paper, fmu=False)
+                           "(about 1 minute; --reduced about 25 s)", commands.cmd_paper, fmu=False)
     pap.add_argument("--reduced", action="store_true", help="coarse grids; the test runs this")
     return parser
 

@@ -26,14 +26,13 @@ check that this does not change the measured figures).
 """
 from __future__ import annotations
 
-import functools
 
 from double_worm_drive.model import DriveModel
 from double_worm_drive.parameters import defaults, validate
 from double_worm_drive.preload import assembly_force_for_gap
 
 from harness.servo.defaults import CONTROL_STEP, EXPERIMENT_STEP
-from harness.servo.design import design, design_cascade
+from harness.servo.design import design, design_cascade, two_mass_model
 from harness.servo.laws import DirectionSplit, ElectricalBias, SingleMotor, SynchronizedPair
 from harness.servo.loop import LoopConfig
 
@@ -162,8 +161,10 @@ def check_servo_plant(model: DriveModel) -> None:
         "and a micrometre STE")
 
 
-#: Designs handed in by another process (a sweep's parent), keyed like :func:`_designed`.
+#: Designs computed here or handed in by another process (a sweep's parent), by (plant, loop, step, controller).
 _SEEDED: dict = {}
+#: Designs by (two-mass model, loop, step, controller): the cascade scan takes seconds.
+_BY_MODEL: dict = {}
 
 
 #: Progress hook: ``design_hook(drive, loop, controller)`` before a design that is neither cached nor seeded
@@ -174,16 +175,26 @@ design_hook = None
 def designed_gains(plant_items: tuple, loop: str, step: float, controller: str, drive: str = "plant"):
     """Designed gains for a plant, loop, step and controller: a seeded design if present, else computed (cached).
 
-    ``drive`` only names the plant for :data:`design_hook`.
+    The design sees the plant only through its two-mass model
+    (:func:`harness.servo.design.two_mass_model`), so plants with the same
+    model (gap variants: the gap and the assembly force do not enter it)
+    share one design.  ``drive`` only names the plant for :data:`design_hook`.
     """
     key = (plant_items, loop, step, controller)
     if key in _SEEDED:
         return _SEEDED[key]
-    if design_hook is not None:
-        design_hook(drive, loop, controller)
-    gains = _designed(plant_items, loop, step, controller)
-    _SEEDED[key] = gains
-    return gains
+    model_key = (tuple(vars(two_mass_model(dict(plant_items))).values()), loop, step, controller)
+    if model_key not in _BY_MODEL:
+        if design_hook is not None:
+            design_hook(drive, loop, controller)
+        _BY_MODEL[model_key] = _designed(plant_items, loop, step, controller)
+    _SEEDED[key] = _BY_MODEL[model_key]
+    return _SEEDED[key]
+
+
+def _designed(plant_items: tuple, loop: str, step: float, controller: str):
+    """The python-control design of the gains (seconds for the cascade scan)."""
+    return (design_cascade if controller == "cascade" else design)(dict(plant_items), loop, dt=step)["gains"]
 
 
 def known_designs() -> dict:
@@ -196,8 +207,3 @@ def seed_designs(designs: dict) -> None:
     _SEEDED.update(designs)
 
 
-@functools.lru_cache(maxsize=64)
-def _designed(plant_items: tuple, loop: str, step: float, controller: str):
-    """Designed gains, cached per (plant, loop, step, controller): the cascade scan takes seconds."""
-    plant = dict(plant_items)
-    return (design_cascade if controller == "cascade" else design)(plant, loop, dt=step)["gains"]

@@ -27,6 +27,7 @@ def test_a_gain_design_that_is_not_cached_announces_itself_once(monkeypatch, cap
     designed = []
     monkeypatch.setattr(drives, "_designed", lambda *key: designed.append(key) or PIDGains(kp=1.0))
     monkeypatch.setattr(drives, "_SEEDED", {})
+    monkeypatch.setattr(drives, "_BY_MODEL", {})
     monkeypatch.setattr(drives, "design_hook", design_notice)
     drives.make_config("single-b0", "semi")
     drives.make_config("single-b0", "semi")  # cached: no second design, no second line
