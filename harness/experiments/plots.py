@@ -48,33 +48,20 @@ def _side_panel(ax, handles, labels, text: str, gid: str) -> None:
 # --- reversal --------------------------------------------------------------------------------------------
 
 
-def reversal_peaks(result: dict, time_s, error_arcsec) -> list[dict]:
-    """Where each reversal's spike lies, inside the metric's own window.
+def reversal_peaks(result: dict) -> list[dict]:
+    """Each reversal's spike as the metric found it (:func:`harness.metrics.tracking.reversal_metrics`).
 
-    ``result`` is the output of :func:`harness.experiments.tracking.reversal`;
-    ``time_s`` [s] and ``error_arcsec`` (reference - table angle) [arcsec] the
-    record it was computed from.  The window of reversal i is
-    [t_r, t_r + windows_s[i]], or up to the next reversal when the window is 0
-    (:func:`harness.metrics.tracking.reversal_metrics`); the peak is the sample
-    of largest |error| in it.  Returns per reversal: ``t_reversal_s``,
-    ``t_peak_s``, ``error_arcsec`` (signed error at the peak) and ``spike_arcsec``
+    ``result`` is the output of :func:`harness.experiments.tracking.reversal`.
+    Returns per reversal with a finite spike: ``t_reversal_s``, ``t_peak_s``
+    [s], ``error_arcsec`` (signed error at the peak) and ``spike_arcsec``
     (the metric's value, which is what the figure writes).
     """
-    t, err = np.asarray(time_s, dtype=float), np.asarray(error_arcsec, dtype=float)
-    times = list(result["reversal_times_s"])
     peaks = []
-    for i, (tr, window, spike) in enumerate(zip(times, result["windows_s"], result["spikes_arcsec"])):
-        if spike is None or not np.isfinite(spike):
+    for tr, tp, e, spike in zip(result["reversal_times_s"], result["peak_times_s"], result["peak_errors_arcsec"],
+                                result["spikes_arcsec"]):
+        if spike is None or tp is None or not np.isfinite(spike):
             continue
-        k0 = int(np.searchsorted(t, tr))
-        if window > 0:
-            k1 = int(np.searchsorted(t, tr + window + 1e-9, side="right"))
-        else:
-            k1 = int(np.searchsorted(t, times[i + 1])) if i + 1 < len(times) else len(t)
-        if k1 <= k0:
-            continue
-        k = k0 + int(np.argmax(np.abs(err[k0:k1])))
-        peaks.append({"t_reversal_s": float(tr), "t_peak_s": float(t[k]), "error_arcsec": float(err[k]),
+        peaks.append({"t_reversal_s": float(tr), "t_peak_s": float(tp), "error_arcsec": float(e),
                       "spike_arcsec": float(spike)})
     return peaks
 
@@ -138,7 +125,7 @@ def reversal_figure(result: dict, time_s, reference_arcsec, table_arcsec, title:
     bottom.plot(t, err, color="tab:red", lw=1.0, label="tracking error = reference \u2212 table angle")
     bottom.axhline(0.0, color="grey", lw=0.5)
     _mark_reversals((top, bottom), result["reversal_times_s"])
-    _annotate_peaks(bottom, reversal_peaks(result, t, err))
+    _annotate_peaks(bottom, reversal_peaks(result))
     _mark_start(bottom, t, err, result["reversal_times_s"], band)
     bottom.margins(x=0.02, y=0.22)
     bottom.set_xlim(t[0], t[-1] + 0.09 * (t[-1] - t[0]))  # room for the last peak's label

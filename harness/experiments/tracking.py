@@ -41,6 +41,7 @@ def reversal(master, config: LoopConfig, kind: str = "sine", amplitude: float = 
     result = {"kind": kind, "amplitude_deg": math.degrees(amplitude), "band_arcsec": band,
               "windows_s": m["windows_s"], "window_s": max(m["windows_s"], default=0.0),
               "reversal_times_s": m["reversal_times_s"], "spikes_arcsec": m["spikes"], "delays_s": m["delays_s"],
+              "peak_times_s": m["peak_times_s"], "peak_errors_arcsec": m["peak_errors"],
               REVERSAL_SPIKE: m["spike_max"], REVERSAL_DELAY: m["delay_mean_s"],
               "delay_threshold_arcsec": m["threshold"], REVERSAL_RMS: m["rms_error"]}
     result = with_aliases(result, EXPERIMENT_ALIASES)

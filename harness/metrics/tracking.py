@@ -25,14 +25,16 @@ def reversal_metrics(t, reference, actual, v_ref, band: float = 1.0, threshold: 
     [t_r, t_back] and ``windows_s`` gives each t_back - t_r, so the peak is
     never cut off by a fixed window, and an error that crosses zero on its
     way is followed through.  An error that never leaves the band has a
-    window of 0 and its largest value as the spike.  The delay is the time
+    window of 0 and its largest value as the spike.  ``peak_times_s`` and
+    ``peak_errors`` give the time of each spike and the signed error there
+    (the first sample of the largest |error| in the window).  The delay is the time
     from t_r until the actual position has moved ``threshold`` back from its
     extreme in the old direction (a lost-motion dead time: the gap crossing
     and wind-up).  Units are those of the inputs (positions) and seconds.
     """
     t, ref, act, v = np.asarray(t), np.asarray(reference), np.asarray(actual), np.asarray(v_ref)
     err = ref - act
-    spikes, delays, windows = [], [], []
+    spikes, delays, windows, peak_times, peak_errors = [], [], [], [], []
     times = reversal_times(t, v)
     starts = [int(np.searchsorted(t, tr)) for tr in times]
     for i, (tr, k0) in enumerate(zip(times, starts)):
@@ -42,20 +44,23 @@ def reversal_metrics(t, reference, actual, v_ref, band: float = 1.0, threshold: 
         if not len(seg):
             spikes.append(float("nan"))
             windows.append(0.0)
-        elif not len(out):
-            spikes.append(float(np.max(seg)))
-            windows.append(0.0)
+            peak_times.append(float("nan"))
+            peak_errors.append(float("nan"))
         else:
-            back = min(out[-1] + 1, len(seg) - 1)  # first sample of the final stay inside the band
-            spikes.append(float(np.max(seg[:back + 1])))
-            windows.append(float(t[k0 + back] - tr))
+            back = len(seg) - 1 if not len(out) else min(out[-1] + 1, len(seg) - 1)  # first sample of the final stay
+            k_peak = k0 + int(np.argmax(seg[:back + 1]))
+            spikes.append(float(abs(err[k_peak])))
+            windows.append(0.0 if not len(out) else float(t[k0 + back] - tr))
+            peak_times.append(float(t[k_peak]))
+            peak_errors.append(float(err[k_peak]))
         new_dir = np.sign(v[k0])
         old_extreme = -new_dir * np.maximum.accumulate(-new_dir * act[k0:])
         moved = np.nonzero(new_dir * (act[k0:] - old_extreme) > threshold)[0]
         delays.append(float(t[k0 + moved[0]] - tr) if len(moved) else float("nan"))
     return {"reversal_times_s": times.tolist(), "spikes": spikes, "delays_s": delays, "windows_s": windows,
+            "peak_times_s": peak_times, "peak_errors": peak_errors,
             "band": band, "spike_max": max(spikes) if spikes else float("nan"),
-            "delay_mean_s": float(np.nanmean(delays)) if delays else float("nan"),
+            "delay_mean_s": float(np.nanmean(delays)) if np.isfinite(delays).any() else float("nan"),
             "threshold": threshold, "rms_error": float(np.sqrt(np.mean(err ** 2)))}
 
 

@@ -62,6 +62,7 @@ def _reversal_run(lag: float = 0.004, spike: float = 40.0):
         table -= np.sign(v) * burst
     m = reversal_metrics(t, ref, table, v, band=1.0)
     result = {"reversal_times_s": m["reversal_times_s"], "spikes_arcsec": m["spikes"], "windows_s": m["windows_s"],
+              "peak_times_s": m["peak_times_s"], "peak_errors_arcsec": m["peak_errors"],
               "delays_s": m["delays_s"], "band_arcsec": 1.0, "reversal_spike_arcsec": m["spike_max"],
               "reversal_delay_s": m["delay_mean_s"], "reversal_rms_arcsec": m["rms_error"]}
     return t, ref, table, result
@@ -94,19 +95,6 @@ def test_reversal_figure_has_angles_above_the_error_with_reversals_marked():
         assert vertical == pytest.approx(result["reversal_times_s"])
     assert "arcsec" in top.get_ylabel() and "arcsec" in bottom.get_ylabel() and "[s]" in bottom.get_xlabel()
     _labels_have_units(fig)
-
-
-def test_reversal_peaks_follow_the_metric_window_not_the_largest_error_overall():
-    """A window of 0 (error never left the band) runs to the next reversal; a later, larger error is ignored."""
-    t = np.arange(0.0, 2.0, 1e-3)
-    err = np.zeros_like(t)
-    err[(t > 0.5) & (t < 0.52)] = 0.6  # inside the 1 arcsec band: window 0, spike 0.6
-    err[(t > 1.6) & (t < 1.62)] = -9.0  # after the second reversal, inside its window
-    err[(t > 1.8) & (t < 1.82)] = 20.0  # after the second reversal's window
-    result = {"reversal_times_s": [0.5, 1.5], "windows_s": [0.0, 0.15], "spikes_arcsec": [0.6, 9.0]}
-    peaks = plots.reversal_peaks(result, t, err)
-    assert [p["error_arcsec"] for p in peaks] == [0.6, -9.0]
-    assert 0.5 < peaks[0]["t_peak_s"] < 0.52 and 1.6 < peaks[1]["t_peak_s"] < 1.62
 
 
 # --- ISO 230-2 -------------------------------------------------------------------------------------------

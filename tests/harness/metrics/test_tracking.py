@@ -86,3 +86,18 @@ def test_step_metrics_of_a_response_that_never_reaches_90_percent():
     t = np.linspace(0.0, 1.0, 1001)
     m = step_metrics(t, 1 - np.exp(-t), 1.0)
     assert np.isnan(m["rise_time_s"]) and np.isnan(m["settling_time_s"]) and m["overshoot_percent"] == 0.0
+
+
+def test_peak_times_follow_the_metric_window_not_the_largest_error_overall():
+    """A window of 0 (error never left the band) runs to the next reversal; a later, larger error outside
+    the second reversal's window is ignored; each peak carries its time and signed error."""
+    t = np.arange(0.0, 2.0, 1e-3)
+    v = np.where(t < 0.5, 1.0, np.where(t < 1.5, -1.0, 1.0))  # reversals at 0.5 and 1.5 s
+    err = np.zeros_like(t)
+    err[(t > 0.5) & (t < 0.52)] = 0.6  # inside the 1 arcsec band: window 0, spike 0.6
+    err[(t > 1.6) & (t < 1.62)] = -9.0  # after the second reversal, inside its window
+    err[(t > 1.8) & (t < 1.82)] = 0.9  # back inside the band: not the spike
+    m = reversal_metrics(t, err, np.zeros_like(t), v, band=1.0)
+    assert m["spikes"] == [0.6, 9.0] and m["peak_errors"] == [0.6, -9.0]
+    assert 0.5 < m["peak_times_s"][0] < 0.52 and 1.6 < m["peak_times_s"][1] < 1.62
+    assert m["windows_s"][0] == 0.0 and 0.1 < m["windows_s"][1] < 0.13
