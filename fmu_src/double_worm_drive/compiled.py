@@ -76,13 +76,18 @@ DriveConstantsStruct = _constants_structure()
 
 
 # --- build ----------------------------------------------------------------------
-def library_filename() -> str:
-    """File name of the shared library on this platform."""
+def shared_library_name(stem: str) -> str:
+    """File name of the shared library ``stem`` on this platform (``stem.dll``, ``libstem.dylib``, ``libstem.so``)."""
     if sys.platform.startswith("win"):
-        return "drive_kernel.dll"
+        return f"{stem}.dll"
     if sys.platform == "darwin":
-        return "libdrive_kernel.dylib"
-    return "libdrive_kernel.so"
+        return f"lib{stem}.dylib"
+    return f"lib{stem}.so"
+
+
+def library_filename() -> str:
+    """File name of the kernel's shared library on this platform."""
+    return shared_library_name("drive_kernel")
 
 
 def _compiler() -> list[str]:

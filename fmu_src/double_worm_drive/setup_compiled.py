@@ -22,11 +22,10 @@ from __future__ import annotations
 
 import ctypes
 import shutil
-import sys
 from pathlib import Path
 
 from .compiled import KERNEL_DIR, KERNEL_SOURCES, DriveConstantsStruct, KernelLoadError, \
-    compile_library
+    compile_library, shared_library_name
 from .kernel import generate, generate_setup
 
 __all__ = ["SETUP_SOURCES", "CompiledSetup", "build_setup", "setup_library_filename"]
@@ -41,11 +40,7 @@ _INT_MIN, _INT_MAX = -2**31, 2**31 - 1
 
 def setup_library_filename() -> str:
     """File name of the setup's shared library on this platform."""
-    if sys.platform.startswith("win"):
-        return "drive_setup.dll"
-    if sys.platform == "darwin":
-        return "libdrive_setup.dylib"
-    return "libdrive_setup.so"
+    return shared_library_name("drive_setup")
 
 
 def build_setup(out_dir: Path) -> Path:

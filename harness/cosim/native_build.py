@@ -93,6 +93,19 @@ def log_categories() -> list[tuple[str, str]]:
     return found
 
 
+def add_capabilities(root: ET.Element, model_identifier: str) -> None:
+    """The CoSimulation element and the LogCategories every native FMU declares (fmi2_slave.c's capabilities)."""
+    ET.SubElement(root, "CoSimulation", {
+        "modelIdentifier": model_identifier, "needsExecutionTool": "false",
+        "canHandleVariableCommunicationStepSize": "true", "canInterpolateInputs": "false",
+        "maxOutputDerivativeOrder": "0", "canRunAsynchronuously": "false",
+        "canBeInstantiatedOnlyOncePerProcess": "false", "canNotUseMemoryManagementFunctions": "false",
+        "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true", "providesDirectionalDerivative": "false"})
+    categories = ET.SubElement(root, "LogCategories")
+    for name, text in log_categories():
+        ET.SubElement(categories, "Category", name=name, description=text)
+
+
 def content_guid(*parts: bytes) -> str:
     """A GUID that changes whenever any of ``parts`` does."""
     digest = hashlib.sha256()
@@ -294,15 +307,7 @@ def controller_model_description() -> str:
         "author": attrs.get("author", ""), "version": attrs.get("version", ""), "license": attrs.get("license", ""),
         "generationTool": "double_worm_drive harness.cosim.native_build (plain C, no Python)",
         "variableNamingConvention": "structured", "numberOfEventIndicators": "0"})
-    ET.SubElement(root, "CoSimulation", {
-        "modelIdentifier": "PositionController", "needsExecutionTool": "false",
-        "canHandleVariableCommunicationStepSize": "true", "canInterpolateInputs": "false",
-        "maxOutputDerivativeOrder": "0", "canRunAsynchronuously": "false",
-        "canBeInstantiatedOnlyOncePerProcess": "false", "canNotUseMemoryManagementFunctions": "false",
-        "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true", "providesDirectionalDerivative": "false"})
-    categories = ET.SubElement(root, "LogCategories")
-    for name, text in log_categories():
-        ET.SubElement(categories, "Category", name=name, description=text)
+    add_capabilities(root, "PositionController")
     variables = ET.SubElement(root, "ModelVariables")
     outputs = []
     for index, r in enumerate(controller_variables(), start=1):

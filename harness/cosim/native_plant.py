@@ -62,9 +62,9 @@ from harness.cosim.native_build import (
     _c_comment,
     _c_string,
     _slave_attributes,
+    add_capabilities,
     build_native_controller,
     build_native_fmu,
-    log_categories,
 )
 
 #: The C sources of the stepping kernel and the setup (``double_worm_drive/kernel/``).
@@ -236,15 +236,7 @@ def plant_model_description() -> str:
         "author": attrs.get("author", ""), "version": attrs.get("version", ""), "license": attrs.get("license", ""),
         "generationTool": "double_worm_drive harness.cosim.native_plant (plain C, no Python)",
         "variableNamingConvention": "structured", "numberOfEventIndicators": "0"})
-    ET.SubElement(root, "CoSimulation", {
-        "modelIdentifier": MODEL_IDENTIFIER, "needsExecutionTool": "false",
-        "canHandleVariableCommunicationStepSize": "true", "canInterpolateInputs": "false",
-        "maxOutputDerivativeOrder": "0", "canRunAsynchronuously": "false",
-        "canBeInstantiatedOnlyOncePerProcess": "false", "canNotUseMemoryManagementFunctions": "false",
-        "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true", "providesDirectionalDerivative": "false"})
-    categories = ET.SubElement(root, "LogCategories")
-    for name, text in log_categories():
-        ET.SubElement(categories, "Category", name=name, description=text)
+    add_capabilities(root, MODEL_IDENTIFIER)
     ET.SubElement(root, "DefaultExperiment", DEFAULT_EXPERIMENT)
     variables = ET.SubElement(root, "ModelVariables")
     outputs = []
