@@ -20,7 +20,7 @@ from pathlib import Path
 from harness import commands
 from harness.cosim.master import DEFAULT_FMU, require_fmu
 from harness.progress import design_notice, end_line
-from harness.servo.defaults import DEFAULT_CONTROLLER, LOOPS
+from harness.servo.defaults import BASELINE_CONTROLLER, CONTROLLERS, LOOPS
 
 PROG = "python -m harness"
 #: Exit code after Ctrl-C (128 + SIGINT, as a shell reports it).
@@ -228,9 +228,9 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--drive", choices=list(DRIVES), default="double", help="drive configuration")
         p.add_argument("--loop", choices=list(LOOPS), default="semi",
                        help="semi-closed (motor encoder) or fully closed (table encoder)")
-        p.add_argument("--controller", choices=["pid", "cascade"], default=None,
-                       help="position PID or P-PI cascade (default: " +
-                            ", ".join(f"{c} {lp}-closed" for lp, c in DEFAULT_CONTROLLER.items()) + ")")
+        p.add_argument("--controller", choices=list(CONTROLLERS), default=None,
+                       help="industrial: the CNC servo at its 125 us clock (default, both loops); pid or "
+                            "cascade: release 0.2's 1 kHz baselines")
 
     b = command("build", "build DoubleWormDrive.fmu, PositionController.fmu and RotaryTableLoop.ssp from the "
                          "installed package: the pythonfmu ones in OUT, the native C ones in OUT/native "
@@ -298,7 +298,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="comma-separated drives")
     tun.add_argument("--loop", choices=list(LOOPS), default="full", help="loop to tune")
     tun.add_argument("--controller", choices=["pid", "cascade"], default=None,
-                     help="default: the loop's default controller")
+                     help="baseline to tune (default: " +
+                          ", ".join(f"{c} {lp}-closed" for lp, c in BASELINE_CONTROLLER.items()) + ")")
     tun.add_argument("--method", choices=["grid", "nelder-mead"], default="grid", help="refinement search")
     tun.add_argument("--scales", type=number_list(positive), default="0.5,1,2", help="Kp scales of the grid")
     tun.add_argument("--ki-scales", type=number_list(positive), default="0.5,1,2", help="Ki scales of the grid")

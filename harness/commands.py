@@ -13,7 +13,7 @@ from pathlib import Path
 
 from harness.metrics.keys import REVERSAL_DELAY, REVERSAL_RMS, REVERSAL_SPIKE
 from harness.progress import Progress
-from harness.servo.defaults import CONTROL_STEP, default_controller
+from harness.servo.defaults import default_controller
 from harness.strict_json import strict
 from harness.units import ARCSEC_PER_RAD, units_of
 
@@ -126,15 +126,14 @@ def closed_loop(args, name: str, run):
     new = _missing_root(args.out if args.out is not None else Path("results") / name)
     out = out_dir(args, name)  # first: an unwritable folder fails before the seconds of gain design
     try:
-        config = make_config(args.drive, args.loop, step=CONTROL_STEP, controller=controller)
+        config = make_config(args.drive, args.loop, controller=controller)
     except BaseException:
         _remove_new_dirs(out, new)  # a refused configuration leaves no empty folder
         raise
     with Master(args.fmu) as master:
         result, record = run(master, config, Progress(f"{name} {args.drive}/{args.loop}"))
-    gains = config.cascade if config.cascade is not None else config.gains
     payload = {"experiment": name, "fmu": str(args.fmu), "drive": args.drive, "loop": args.loop, "controller": controller,
-               "step_s": config.step, "unit": "arcsec", "gains": dict(vars(gains)), "plant": config.plant, **result}
+               "step_s": config.step, "unit": "arcsec", "gains": config.settings_report(), "plant": config.plant, **result}
     return out, payload, result, record
 
 

@@ -14,32 +14,61 @@ from .layout import TABLE
 from .linalg import solve, symmetric_eigenvalues
 
 
-def stiffness_matrix(k) -> list[list[float]]:
-    """Linearised stiffness matrix [SI] with every contact engaged and every friction stuck.
+def _element_vectors(k, stuck: bool) -> list[tuple[float, float, dict]]:
+    """Every linear element as (stiffness [SI], damping [SI], coordinate weights): its strain is sum(w q).
+
+    With ``stuck`` the friction elements hold (their stick springs and dampers act);
+    without, they slide and carry a force that does not change with the state
+    (Coulomb), so they add neither stiffness nor damping.  Gear meshes use
+    k_m + |k_n| (the stiffest point of the mesh cycle).
+    """
+    lay = k.layout
+    elements = []
+    if k.table_friction and stuck:
+        elements.append((k.k_t, k.c_t, {TABLE: 1.0}))
+    elements.append((0.0, k.c_tv, {TABLE: 1.0}))
+    for chain in lay.chains:
+        elements.append((k.k_m + abs(k.k_n), k.c_mesh, {chain.pinion: k.r1, TABLE: -k.r2}))
+        if not k.rigid:
+            elements.append((k.k_w, k.c_w, {chain.phi: k.a, chain.z: 1.0, chain.pinion: -k.r_wh}))
+            elements.append((k.k_ax, k.c_ax, {chain.z: 1.0}))
+            elements.append((0.0, k.c_motor, {chain.phi: 1.0}))
+            if k.worm_friction and stuck:
+                elements.append((k.k_s, k.c_s, {chain.phi: k.rc, chain.z: -k.sl, chain.pinion: k.sl * k.r_wh}))
+        else:
+            elements.append((0.0, k.c_motor * k.i_w ** 2, {chain.pinion: 1.0}))
+    if k.k_p:
+        elements.append((k.k_p, 0.0, {lay.chain(0).z: 1.0, lay.chain(1).z: -1.0}))
+    return elements
+
+
+def _assembled(k, column: int, stuck: bool) -> list[list[float]]:
+    n = k.layout.n_coords
+    mat = [[0.0] * n for _ in range(n)]
+    for element in _element_vectors(k, stuck):
+        coefficient, vec = element[column], element[2]
+        if coefficient:
+            for i, gi in vec.items():
+                for j, gj in vec.items():
+                    mat[i][j] += coefficient * gi * gj
+    return mat
+
+
+def stiffness_matrix(k, stuck: bool = True) -> list[list[float]]:
+    """Linearised stiffness matrix [SI] with every contact engaged, every friction stuck (or sliding).
 
     Gear meshes use k_m + |k_n| (the stiffest point of the mesh cycle).
     """
-    lay = k.layout
-    n = lay.n_coords
-    kmat = [[0.0] * n for _ in range(n)]
+    return _assembled(k, 0, stuck)
 
-    def add(stiffness, vec):
-        for i, gi in vec.items():
-            for j, gj in vec.items():
-                kmat[i][j] += stiffness * gi * gj
 
-    if k.table_friction:
-        add(k.k_t, {TABLE: 1.0})
-    for chain in lay.chains:
-        add(k.k_m + abs(k.k_n), {chain.pinion: k.r1, TABLE: -k.r2})
-        if not k.rigid:
-            add(k.k_w, {chain.phi: k.a, chain.z: 1.0, chain.pinion: -k.r_wh})
-            add(k.k_ax, {chain.z: 1.0})
-            if k.worm_friction:
-                add(k.k_s, {chain.phi: k.rc, chain.z: -k.sl, chain.pinion: k.sl * k.r_wh})
-    if k.k_p:
-        add(k.k_p, {lay.chain(0).z: 1.0, lay.chain(1).z: -1.0})
-    return kmat
+def damping_matrix(k, stuck: bool = True) -> list[list[float]]:
+    """Linearised damping matrix [SI] of the same elements as :func:`stiffness_matrix`.
+
+    The contact dampers act only in contact, and every contact is engaged here;
+    the motor and table viscous losses always act; the stick dampers only when ``stuck``.
+    """
+    return _assembled(k, 1, stuck)
 
 
 def natural_frequencies(k) -> list[float]:

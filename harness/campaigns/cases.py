@@ -43,7 +43,7 @@ class Case:
     params: Mapping = field(default_factory=dict)  #: FMU parameter overrides
     law: str | None = None  #: torque-distribution law name (harness.servo.drives.LAWS); default: the drive's
     options: Mapping = field(default_factory=dict)  #: experiment options (DEFAULT_OPTIONS keys)
-    step: float = 1e-3  #: communication and controller step [s]
+    step: float | None = None  #: communication and controller step [s] (None: the controller's own)
 
     def to_dict(self) -> dict:
         return {"drive": self.drive, "loop": self.loop, "experiment": self.experiment,
@@ -233,7 +233,7 @@ def _name_problems(case: Case) -> list[tuple[str, str]]:
     found = [(key, f"unknown {what} {value!r}; choose from {', '.join(choices)}")
              for key, value, choices, what in checks
              if value not in choices and not (value is None and key in ("controller", "law"))]
-    if not _is_number(case.step) or case.step <= 0:
+    if case.step is not None and (not _is_number(case.step) or case.step <= 0):
         found.append(("step", f"expected a positive number of seconds, got {case.step!r}"))
     return found
 
@@ -257,10 +257,13 @@ def _gain_problems(case: Case) -> list[tuple[str, str]]:
     """Gain names the case's controller does not have, and values that are not finite numbers."""
     from harness.servo.controllers import CascadeGains, PIDGains
 
+    from double_worm_drive.control.industrial import ServoSettings
+
     controller = case.controller or DEFAULT_CONTROLLER.get(case.loop)
-    if controller not in ("pid", "cascade"):
+    if controller not in ("pid", "cascade", "industrial"):
         return []  # an unknown loop or controller is reported by _name_problems
-    allowed = [f.name for f in dataclasses.fields(CascadeGains if controller == "cascade" else PIDGains)]
+    kind = {"pid": PIDGains, "cascade": CascadeGains, "industrial": ServoSettings}[controller]
+    allowed = [f.name for f in dataclasses.fields(kind) if f.name != "feedforward"]
     found = []
     for name, value in case.gains.items():
         if name not in allowed:
@@ -336,14 +339,19 @@ def build_config(case: Case):
     config = make_config(case.drive, case.loop, overrides=dict(case.params), step=case.step, controller=controller,
                          law=case.law)
     if case.gains:
-        target = config.cascade if config.cascade is not None else config.gains
-        allowed = {f.name for f in dataclasses.fields(target)}
+        target = config.servo or (config.cascade if config.cascade is not None else config.gains)
+        allowed = {f.name for f in dataclasses.fields(target)} - {"feedforward"}
         bad = sorted(set(case.gains) - allowed)
         if bad:
             raise ValueError(f"unknown gain(s) {', '.join(bad)} for the {controller} controller; "
                              f"allowed: {', '.join(sorted(allowed))}")
-        new = dataclasses.replace(target, **{k: float(v) for k, v in case.gains.items()})
-        if config.cascade is not None:
+        kinds = {f.name: f.type for f in dataclasses.fields(target)}
+        new = dataclasses.replace(target, **{k: (int(v) if kinds[k] in (int, "int") else float(v))
+                                             for k, v in case.gains.items()})
+        if config.servo is not None:
+            new.validate()
+            config.servo = new
+        elif config.cascade is not None:
             config.cascade = new
         else:
             config.gains = new

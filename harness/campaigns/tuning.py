@@ -28,7 +28,7 @@ from typing import Callable
 import numpy as np
 
 from harness.servo.controllers import CascadeGains, PIDGains
-from harness.servo.defaults import GM_MIN, PM_MIN, default_controller
+from harness.servo.defaults import BASELINE_CONTROLLER, GM_MIN, PM_MIN
 from harness.servo.design import cascade_margins, margins, two_mass_model
 from harness.cosim.backends import LocalBackend
 from harness.campaigns.cases import Case, build_config
@@ -61,7 +61,7 @@ def linear_metrics(params: dict, loop: str, gains, step: float, model=None) -> d
 def linear_design(drive: str, loop: str = "semi", controller: str | None = None, params: dict | None = None,
                   step: float = 1e-3) -> dict:
     """The python-control design for a drive: gains, margins and bandwidth on the linear model."""
-    case = Case(drive=drive, loop=loop, controller=default_controller(loop, controller), params=params or {}, step=step)
+    case = Case(drive=drive, loop=loop, controller=controller or BASELINE_CONTROLLER[loop], params=params or {}, step=step)
     config = build_config(case)
     gains = config.cascade if config.cascade is not None else config.gains
     return {"drive": drive, "loop": loop, "controller": case.controller, "gains": dataclasses.asdict(gains),

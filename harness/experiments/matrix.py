@@ -29,7 +29,7 @@ from harness.experiments.tracking import reversal
 from harness.metrics.iso230 import rotary_targets
 from harness.metrics.keys import REVERSAL
 from harness.progress import ProgressCallback
-from harness.servo.defaults import CONTROL_STEP, LOOPS, default_controller
+from harness.servo.defaults import LOOPS, control_step, default_controller
 from harness.servo.drives import ALIASES, DRIVES, make_config
 
 #: Drives of the matrix: preloaded double worm (plain and with friction feed-forward) at the default
@@ -65,14 +65,14 @@ def measure_cell(master, drive: str, loop: str, scope: MatrixScope = FULL, contr
     records the cell's complete plant parameters under ``plant``.
     """
     t0 = time.perf_counter()
-    step = step or CONTROL_STEP
     row = {"drive": drive, "loop": loop, "controller": controller, "step_s": step}
     try:
         controller = row["controller"] = default_controller(loop, controller)
+        step = row["step_s"] = step or control_step(controller)
         if master is None:
             raise RuntimeError(load_error() or "no FMU instance")
         config = make_config(drive, loop, step=step, controller=controller)
-        row["gains"] = dict(vars(config.cascade if config.cascade is not None else config.gains))
+        row["gains"] = config.settings_report()
         row["plant"] = validate(config.plant)
         lm, _ = lost_motion(master, config, list(scope.positions), repeats=scope.repeats, progress=progress)
         rev, _ = reversal(master, config, "sine", cycles=scope.sine_cycles)

@@ -3,15 +3,30 @@ from __future__ import annotations
 
 #: Loops: "semi" (motor encoder) and "full" (table encoder).
 LOOPS = ("semi", "full")
-#: Controller of each loop when none is named: a position PID semi-closed, the P-PI cascade fully closed.
-DEFAULT_CONTROLLER = {"semi": "pid", "full": "cascade"}
-#: Controller (and communication) sample time [s]: 1 kHz.
+#: Controller of each loop when none is named: the industrial servo (a CNC cascade at 125 us) in both.
+DEFAULT_CONTROLLER = {"semi": "industrial", "full": "industrial"}
+#: The 1 kHz baselines of each loop (release 0.2's defaults): a position PID semi-closed, the P-PI
+#: cascade fully closed.
+BASELINE_CONTROLLER = {"semi": "pid", "full": "cascade"}
+#: Every controller: the industrial servo and the two 1 kHz baselines.
+CONTROLLERS = ("industrial", "pid", "cascade")
+#: Sample time [s] of the baselines (and their communication step): 1 kHz.
 CONTROL_STEP = 1e-3
+#: Servo clock [s] of the industrial servo (SINAMICS S120's speed-controller clock) and its
+#: communication step; servo clocks per 1 ms IPO period.
+SERVO_CLOCK = 125e-6
+IPO_CYCLES = 8
 #: Design margins, kept by the co-simulation refinement: phase margin [deg] and gain margin [dB].
 PM_MIN, GM_MIN = 45.0, 6.0
-#: Internal RK4 step of the plant for the experiments [s]: h omega_max ~ 0.75 for the stiffest (pinion
-#: and worm) modes, inside RK4's stability limit 2.8; 25 steps per millisecond instead of 93.
-EXPERIMENT_STEP = 4e-5
+#: Internal RK4 step of the plant for the experiments [s]: h omega_max ~ 0.6 for the stiffest (pinion
+#: and worm) modes, inside RK4's stability limit 2.8; 32 steps per millisecond instead of 93.  It divides
+#: every allowed servo clock (62.5 us ... 500 us) and the 1 ms baselines' step.
+EXPERIMENT_STEP = 31.25e-6
+
+
+def control_step(controller: str) -> float:
+    """Communication step [s] of a controller: the servo clock of the industrial servo, else 1 ms."""
+    return SERVO_CLOCK if controller == "industrial" else CONTROL_STEP
 
 
 def default_controller(loop: str, controller: str | None = None) -> str:

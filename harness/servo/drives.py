@@ -31,7 +31,7 @@ from double_worm_drive.model import DriveModel
 from double_worm_drive.parameters import defaults, validate
 from double_worm_drive.preload import assembly_force_for_gap
 
-from harness.servo.defaults import CONTROL_STEP, EXPERIMENT_STEP
+from harness.servo.defaults import CONTROLLERS, EXPERIMENT_STEP, control_step
 from harness.servo.design import design, design_cascade, two_mass_model
 from harness.servo.laws import DirectionSplit, ElectricalBias, SingleMotor, SynchronizedPair
 from harness.servo.loop import LoopConfig
@@ -63,7 +63,6 @@ for _family, (_base, _law) in FAMILIES.items():
 DRIVES.update({alias: DRIVES[name] for alias, name in ALIASES.items()})
 #: Gap variants whose assembly force :func:`make_config` sets by :func:`equal_preload_force`.
 _PRELOAD_FOR_GAP = frozenset(f"{family}-{suffix}" for family in EQUAL_PRELOAD for suffix in GAPS)
-CONTROLLERS = ("pid", "cascade")
 BIAS_TORQUE = 3.0  # N.m, electrical bias of the 'ebias' drive
 
 
@@ -86,19 +85,27 @@ def drive_plant(drive: str, overrides: dict | None = None, internal_step: float 
     return plant
 
 
-def make_config(drive: str, loop: str, overrides: dict | None = None, step: float = CONTROL_STEP,
+def make_config(drive: str, loop: str, overrides: dict | None = None, step: float | None = None,
                 internal_step: float = EXPERIMENT_STEP, torque_limit: float = 20.0,
-                controller: str = "pid", law: str | None = None) -> LoopConfig:
+                controller: str = "industrial", law: str | None = None) -> LoopConfig:
     """A :class:`LoopConfig` for a named drive, loop (``"semi"`` or ``"full"``) and controller.
 
-    ``controller``: ``"pid"`` (one position PID) or ``"cascade"`` (P position
-    loop around a PI velocity loop on the motor encoder).  ``law``: a name
-    from :data:`LAWS` to replace the drive's torque-distribution law.
+    ``controller``: ``"industrial"`` (the CNC servo of ``double_worm_drive.control.industrial`` at its
+    servo clock), ``"pid"`` (one position PID) or ``"cascade"`` (P position loop around a PI velocity
+    loop on the motor encoder), both at 1 kHz.  ``step`` defaults to the controller's
+    (:func:`harness.servo.defaults.control_step`).  ``torque_limit`` [N.m]: the peak torque of each
+    motor for the industrial servo, of the total demand for the baselines.  ``law``: a name from
+    :data:`LAWS` to replace the drive's torque-distribution law (baselines only).
     """
-    plant = drive_plant(drive, overrides, internal_step)
-    drive = ALIASES.get(drive, drive)
     if controller not in CONTROLLERS:
         raise ValueError(f"unknown controller {controller!r}; choose from {', '.join(CONTROLLERS)}")
+    step = control_step(controller) if step is None else step
+    plant = drive_plant(drive, overrides, internal_step)
+    drive = ALIASES.get(drive, drive)
+    if controller == "industrial":
+        if law is not None:
+            raise ValueError("the industrial servo has its own torque distribution; --law is for the baselines")
+        return industrial_config(drive, plant, loop, step, torque_limit)
     law_name = DRIVES[drive][1]
     if law is not None:
         if law not in LAWS:
@@ -206,4 +213,33 @@ def seed_designs(designs: dict) -> None:
     """Adopt designs computed elsewhere (:func:`known_designs` of another process)."""
     _SEEDED.update(designs)
 
+
+
+
+#: Industrial designs by (plant without its gap and assembly force, loop, clock, limit): those two do not
+#: enter the linearisation, so the gap variants share the loop design; the feed-forward is per plant.
+_INDUSTRIAL: dict = {}
+
+
+def industrial_config(drive: str, plant: dict, loop: str, step: float, torque_limit: float) -> LoopConfig:
+    """A :class:`LoopConfig` with the industrial servo designed for ``plant`` and ``loop``."""
+    from dataclasses import replace
+
+    from double_worm_drive.control.feedforward import for_plant
+
+    from harness.servo.industrial_design import design
+
+    key = (tuple(sorted((k, v) for k, v in plant.items() if k not in ("mesh.backlash", "preload.assemblyForce"))),
+           loop, step, torque_limit)
+    if key not in _INDUSTRIAL:
+        if design_hook is not None:
+            design_hook(drive, loop, "industrial")
+        _INDUSTRIAL[key] = design(plant, loop, servo_clock=step, torque_limit=torque_limit)
+    model = DriveModel(plant)
+    check_servo_plant(model)
+    feedforward = for_plant(model.constants, model.outputs()["wormA.force"])
+    settings = replace(_INDUSTRIAL[key]["settings"], feedforward=feedforward)
+    return LoopConfig(gains=None, law=None, loop=loop, total_ratio=settings.total_ratio, torque_limit=torque_limit,
+                      step=step, plant=plant, motors=settings.motors, delay=1, servo=settings,
+                      design=_INDUSTRIAL[key])
 

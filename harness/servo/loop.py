@@ -19,6 +19,8 @@ import numpy as np
 from double_worm_drive.controller import direction_of
 from numpy.lib import recfunctions as rfn
 
+from double_worm_drive.control.industrial import IndustrialServo, ServoSettings
+
 from harness.servo.controllers import CascadeController, CascadeGains, DiscretePID, PIDGains
 from harness.servo.encoders import MOTOR_COUNTS, TABLE_COUNTS, feedback_angle, motor_angle
 from harness.servo.references import Reference
@@ -51,6 +53,21 @@ class LoopConfig:
     #: 1 applies them one step later (a controller that publishes at the end of its step, like
     #: PositionController.fmu); the torques before the first computed ones are 0
     delay: int = 0
+    #: the industrial servo (``double_worm_drive.control.industrial``) at ``step`` = its servo clock;
+    #: replaces ``gains``, ``cascade`` and ``law`` (it has its own relative-angle loop and limits)
+    servo: ServoSettings | None = None
+    #: the design behind ``servo`` (``harness.servo.industrial_design.design``: margins, crossover, filters)
+    design: dict | None = None
+
+    def settings_report(self) -> dict:
+        """The controller's settings for a JSON report: the servo's (without its inverse model), or the gains."""
+        if self.servo is not None:
+            from dataclasses import asdict
+
+            report = asdict(self.servo)
+            report["feedforward"] = dict(report["feedforward"])
+            return report
+        return dict(vars(self.cascade if self.cascade is not None else self.gains))
 
     def controller(self):
         """A fresh controller for this configuration (PID or cascade)."""
@@ -62,13 +79,20 @@ class LoopConfig:
 
 def run_loop(master, config: LoopConfig, reference: Reference, stop_time: float,
              load: Callable[[float], float] | None = None, progress=None) -> np.ndarray:
-    """Co-simulate the loop; return the record (time, inputs, outputs, reference, measured, u, load)."""
+    """Co-simulate the loop; return the record (time, inputs, outputs, reference, measured, u, load).
+
+    ``reference`` is the position loop's set point [rad] and ``reference_speed`` its speed [rad/s]: the
+    reference itself for the 1 kHz baselines, the interpolated and symmetrised set point of the
+    industrial servo (which samples ``reference`` once per IPO period).
+    """
+    if config.servo is not None:
+        return _run_industrial(master, config, reference, stop_time, load, progress)
     controller = config.controller()
     if hasattr(config.law, "reset"):
         config.law.reset()
     if config.delay not in (0, 1):
         raise ValueError(f"delay must be 0 or 1 samples, not {config.delay!r}")
-    extra = {"reference": [], "measured": [], "u": [], "load": []}
+    extra = {"reference": [], "reference_speed": [], "measured": [], "u": [], "load": []}
     last_motor = []
     pending = [(0.0, 0.0)]
 
@@ -88,7 +112,36 @@ def run_loop(master, config: LoopConfig, reference: Reference, stop_time: float,
         if config.delay:
             (ta, tb), pending[0] = pending[0], (ta, tb)
         tl = load(t) if load is not None else 0.0
-        for key, val in (("reference", ref), ("measured", meas), ("u", u), ("load", tl)):
+        for key, val in (("reference", ref), ("reference_speed", v_ref), ("measured", meas), ("u", u), ("load", tl)):
+            extra[key].append(val)
+        return {"motorA.torque": ta, "motorB.torque": tb, "table.loadTorque": tl}
+
+    data = master.run(stop_time, config.step, inputs, parameters=config.plant, progress=progress)
+    return rfn.append_fields(data, list(extra), [np.array(v) for v in extra.values()], usemask=False)
+
+
+def _run_industrial(master, config: LoopConfig, reference: Reference, stop_time: float, load, progress) -> np.ndarray:
+    """:func:`run_loop` with the industrial servo stepped once per communication step (the servo clock)."""
+    settings = config.servo
+    if abs(config.step - settings.servo_clock) > 1e-12 * settings.servo_clock:
+        raise ValueError(f"the communication step {config.step!r} s must be the servo clock "
+                         f"{settings.servo_clock!r} s")
+    servo = IndustrialServo(settings)
+    ipo = settings.ipo_cycles
+    extra = {"reference": [], "reference_speed": [], "measured": [], "u": [], "load": []}
+    state = {"k": 0, "set_point": (0.0, 0.0), "pending": (0.0, 0.0)}
+
+    def inputs(t, y):
+        k = state["k"]
+        if k % ipo == 0:
+            state["set_point"] = reference(t)
+        angle, speed = state["set_point"]
+        ta, tb = servo.step(angle, speed, y["motorA.angle"], y["motorB.angle"], y["table.angle"])
+        (ta, tb), state["pending"] = state["pending"], (ta, tb)  # one clock of computation delay
+        state["k"] = k + 1
+        tl = load(t) if load is not None else 0.0
+        for key, val in (("reference", servo.reference), ("reference_speed", servo.speed_reference),
+                         ("measured", servo.reference - servo.error), ("u", ta + tb), ("load", tl)):
             extra[key].append(val)
         return {"motorA.torque": ta, "motorB.torque": tb, "table.loadTorque": tl}
 
