@@ -259,7 +259,7 @@ def build_parser() -> argparse.ArgumentParser:
     drive_args(rev)
     rev.add_argument("--kind", choices=["sine", "triangle"], default="sine", help="reference shape")
     rev.add_argument("--amplitude", type=positive, default=0.5, help="amplitude [deg]")
-    rev.add_argument("--cycles", type=at_least(1), default=2, help="number of cycles")
+    rev.add_argument("--cycles", type=at_least(1), default=3, help="number of cycles")
     rev.add_argument("--band", type=positive, default=1.0,
                      help="error band [arcsec] that ends a reversal's window (else the next reversal ends it)")
 

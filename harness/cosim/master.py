@@ -213,24 +213,10 @@ class Master:
         record = np.zeros((n + 1, len(columns)))
         read_outputs, read_inputs, write_inputs = self._reader(out_names), self._reader(in_names), self._writer()
         s = self._slave
-        self.messages.clear()
-        self.step_seconds = 0.0
-        if self._used:
-            s.reset()
-        self._used = True
         k = None
         t = start_time
         try:
-            s.setupExperiment(startTime=start_time, stopTime=stop_time)
-            if parameters:
-                self.set(parameters)
-            s.enterInitializationMode()
-            s.exitInitializationMode()
-            init_errors = [m for m in self.messages if m.startswith(("[error]", "[fatal]"))]
-            if init_errors:
-                # a slave that reports a failed initialization by an error log, not a status
-                raise SimulationError("FMU initialization failed: " + "; ".join(init_errors),
-                                      None, None, list(self.messages), partial=self._structured(record[:0], columns))
+            self.start(start_time, stop_time, parameters, partial=self._structured(record[:0], columns))
             current = read_inputs() if in_names else {}
             do_step, component, clock = s.fmi2DoStep, s.component, time.perf_counter
             for k in range(n + 1):
@@ -257,11 +243,52 @@ class Master:
                                   k, None if k is None else t, list(self.messages),
                                   partial=self._structured(record[:k] if k else record[:0], columns)) from None
         finally:
-            try:
-                s.terminate()
-            except FMICallException:
-                pass
+            self.finish()
         return self._structured(record, columns)
+
+    def start(self, start_time: float, stop_time: float, parameters: Mapping[str, object] | None = None,
+              partial=None) -> None:
+        """Begin a run: reset a used instance, set up the experiment and ``parameters``, initialize.
+
+        Raises :class:`SimulationError` (with ``partial`` as its data) when the FMU reports a failed
+        initialization by an error log rather than a status.  End the run with :meth:`finish`.
+        """
+        if self._closed:
+            raise RuntimeError("master is closed")
+        s = self._slave
+        self.messages.clear()
+        self.step_seconds = 0.0
+        if self._used:
+            s.reset()
+        self._used = True
+        s.setupExperiment(startTime=start_time, stopTime=stop_time)
+        if parameters:
+            self.set(parameters)
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        init_errors = [m for m in self.messages if m.startswith(("[error]", "[fatal]"))]
+        if init_errors:
+            # a slave that reports a failed initialization by an error log, not a status
+            raise SimulationError("FMU initialization failed: " + "; ".join(init_errors),
+                                  None, None, list(self.messages), partial=partial)
+
+    def finish(self) -> None:
+        """End a run begun by :meth:`start` (fmi2Terminate; a failing terminate is ignored)."""
+        try:
+            self._slave.terminate()
+        except FMICallException:
+            pass
+
+    def fmi_functions(self) -> dict:
+        """The instance's component and the addresses of its fmi2GetReal, fmi2GetInteger, fmi2SetReal and
+        fmi2DoStep, for a compiled loop that calls the FMU's binary directly."""
+        import ctypes
+
+        s = self._slave
+        out = {"component": s.component}
+        for name in ("fmi2GetReal", "fmi2GetInteger", "fmi2SetReal", "fmi2DoStep"):
+            out[name] = ctypes.cast(getattr(s.dll, name), ctypes.c_void_p).value
+        return out
 
     @staticmethod
     def _structured(record: np.ndarray, columns: list[str]) -> np.ndarray:

@@ -45,7 +45,7 @@ class MatrixScope:
 
     positions: tuple = tuple(math.radians(d) for d in (0.0, 90.0, 200.0))
     repeats: int = 2
-    sine_cycles: int = 2
+    sine_cycles: int = 3
     iso_targets: tuple | None = field(default_factory=lambda: tuple(rotary_targets(9)))
     iso_runs: int = 5
 
@@ -53,7 +53,7 @@ class MatrixScope:
 #: The full matrix: lost motion at 3 positions x 2 repeats, 2 sine cycles, ISO 230-2 with 9 targets x 5 runs.
 FULL = MatrixScope()
 #: The demo's short matrix: lost motion at one position, one sine cycle, no ISO 230-2.
-SHORT = MatrixScope(positions=(math.radians(30.0),), repeats=1, sine_cycles=1, iso_targets=None)
+SHORT = MatrixScope(positions=(math.radians(30.0),), repeats=1, sine_cycles=2, iso_targets=None)
 
 
 def measure_cell(master, drive: str, loop: str, scope: MatrixScope = FULL, controller: str | None = None,

@@ -17,11 +17,12 @@ REVERSAL_BAND_ARCSEC = 1.0
 
 
 def reversal(master, config: LoopConfig, kind: str = "sine", amplitude: float = math.radians(0.5),
-             frequency: float = 0.5, speed: float = 0.02, accel: float = 1.0, cycles: int = 2,
+             frequency: float = 0.5, speed: float = 0.02, accel: float = 1.0, cycles: int = 3,
              band: float = REVERSAL_BAND_ARCSEC, progress=None) -> tuple[dict, np.ndarray]:
     """Track a sine or triangle with direction reversals; spike, delay and RMS error in arcsec / s.
 
-    Each reversal is followed until the tracking error is back inside ``band``
+    Only steady reversals count: those after the first period of the sine, or after the triangle's
+    first reversal.  Each reversal is followed until the tracking error is back inside ``band``
     [arcsec] or until the next reversal (``harness.metrics.tracking.reversal_metrics``);
     ``windows_s`` reports the window used after each reversal and ``window_s``
     the longest of them.
@@ -29,15 +30,16 @@ def reversal(master, config: LoopConfig, kind: str = "sine", amplitude: float = 
     if kind == "sine":
         ref = sine_reference(amplitude, frequency)
         stop = cycles / frequency
+        steady = 1.0 / frequency  # after the first period
     elif kind == "triangle":
         ref, stop = triangle_reference(amplitude, speed, accel, cycles)
+        steady = 1.5 * amplitude / speed  # after the first reversal
     else:
         raise ValueError(f"reference kind must be 'sine' or 'triangle', not {kind!r}")
     stop = round(math.ceil(stop / config.step) * config.step, 9)
     record = run_loop(master, config, ref, stop, progress=progress)
-    v_ref = np.array([ref(t)[1] for t in record["time"]])
     m = reversal_metrics(record["time"], record["reference"] * ARCSEC_PER_RAD, record["table.angle"] * ARCSEC_PER_RAD,
-                         v_ref, band=band)
+                         record["reference_speed"], band=band, steady_from=steady)
     result = {"kind": kind, "amplitude_deg": math.degrees(amplitude), "band_arcsec": band,
               "windows_s": m["windows_s"], "window_s": max(m["windows_s"], default=0.0),
               "reversal_times_s": m["reversal_times_s"], "spikes_arcsec": m["spikes"], "delays_s": m["delays_s"],

@@ -14,7 +14,8 @@ def reversal_times(t, v_ref, threshold: float = 0.0) -> np.ndarray:
     return t[flips]
 
 
-def reversal_metrics(t, reference, actual, v_ref, band: float = 1.0, threshold: float = 0.5) -> dict:
+def reversal_metrics(t, reference, actual, v_ref, band: float = 1.0, threshold: float = 0.5,
+                     steady_from: float = -np.inf) -> dict:
     """Spike, delay and RMS error of a tracking run with direction reversals.
 
     ``reference``/``actual`` are positions, ``v_ref`` the reference velocity.
@@ -31,11 +32,14 @@ def reversal_metrics(t, reference, actual, v_ref, band: float = 1.0, threshold: 
     from t_r until the actual position has moved ``threshold`` back from its
     extreme in the old direction (a lost-motion dead time: the gap crossing
     and wind-up).  Units are those of the inputs (positions) and seconds.
+    Only reversals at or after ``steady_from`` [s] count (the steady ones: a loop still ringing from its
+    start is not measured); the RMS error is taken over the same span.
     """
     t, ref, act, v = np.asarray(t), np.asarray(reference), np.asarray(actual), np.asarray(v_ref)
     err = ref - act
     spikes, delays, windows, peak_times, peak_errors = [], [], [], [], []
     times = reversal_times(t, v)
+    times = times[times >= steady_from]
     starts = [int(np.searchsorted(t, tr)) for tr in times]
     for i, (tr, k0) in enumerate(zip(times, starts)):
         k_next = starts[i + 1] if i + 1 < len(starts) else len(t)
@@ -61,7 +65,7 @@ def reversal_metrics(t, reference, actual, v_ref, band: float = 1.0, threshold: 
             "peak_times_s": peak_times, "peak_errors": peak_errors,
             "band": band, "spike_max": max(spikes) if spikes else float("nan"),
             "delay_mean_s": float(np.nanmean(delays)) if np.isfinite(delays).any() else float("nan"),
-            "threshold": threshold, "rms_error": float(np.sqrt(np.mean(err ** 2)))}
+            "threshold": threshold, "rms_error": float(np.sqrt(np.mean(err[t >= steady_from] ** 2)))}
 
 
 def limit_cycle(t, x, min_amplitude: float = 0.0) -> dict:

@@ -56,6 +56,9 @@ class LoopConfig:
     #: the industrial servo (``double_worm_drive.control.industrial``) at ``step`` = its servo clock;
     #: replaces ``gains``, ``cascade`` and ``law`` (it has its own relative-angle loop and limits)
     servo: ServoSettings | None = None
+    #: step the industrial servo with its C twin in a compiled loop (``servo.compiled_servo``); False: the
+    #: Python specification through fmpy, the reference path (the same record bit for bit)
+    compiled: bool = True
     #: the design behind ``servo`` (``harness.servo.industrial_design.design``: margins, crossover, filters)
     design: dict | None = None
 
@@ -86,6 +89,10 @@ def run_loop(master, config: LoopConfig, reference: Reference, stop_time: float,
     industrial servo (which samples ``reference`` once per IPO period).
     """
     if config.servo is not None:
+        if config.compiled:
+            from harness.servo.compiled_servo import run_compiled
+
+            return run_compiled(master, config, reference, stop_time, load, progress)
         return _run_industrial(master, config, reference, stop_time, load, progress)
     controller = config.controller()
     if hasattr(config.law, "reset"):
@@ -121,7 +128,11 @@ def run_loop(master, config: LoopConfig, reference: Reference, stop_time: float,
 
 
 def _run_industrial(master, config: LoopConfig, reference: Reference, stop_time: float, load, progress) -> np.ndarray:
-    """:func:`run_loop` with the industrial servo stepped once per communication step (the servo clock)."""
+    """:func:`run_loop` with the Python industrial servo stepped once per communication step (the servo clock).
+
+    The reference path of ``harness.servo.compiled_servo.run_compiled``: fmpy's master and the
+    specification, one Python call per servo clock.
+    """
     settings = config.servo
     if abs(config.step - settings.servo_clock) > 1e-12 * settings.servo_clock:
         raise ValueError(f"the communication step {config.step!r} s must be the servo clock "

@@ -49,6 +49,8 @@ from .feedforward import FeedForward, motor_torques
 from .filters import BiquadState, band_stop, first_order_lowpass, lag_coefficient, second_order_lowpass
 
 TWO_PI = 2.0 * math.pi
+#: Longest IPO period, jerk filter and symmetrisation delay [clocks] (the C twin's buffers).
+SERVO_MAX_CYCLES = 64
 #: Largest standstill window [rad]: 0.05 arcsec, a floor on the reversal value B.
 MAX_STANDSTILL_WINDOW = 0.05 * math.pi / (180.0 * 3600.0)
 
@@ -109,16 +111,15 @@ class ServoSettings:
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
                 bad(name, v, "an integer >= 1")
-        if self.ipo_cycles > 64:
-            bad("ipo_cycles", self.ipo_cycles, "1 ... 64")
-        if self.jerk_cycles > 64:
-            bad("jerk_cycles", self.jerk_cycles, "1 ... 64")
+        for name in ("ipo_cycles", "jerk_cycles"):
+            if getattr(self, name) > SERVO_MAX_CYCLES:
+                bad(name, getattr(self, name), f"1 ... {SERVO_MAX_CYCLES}")
         if self.loop not in (0, 1):
             bad("loop", self.loop, "0 (semi-closed) or 1 (fully closed)")
         if self.motors not in (1, 2):
             bad("motors", self.motors, "1 or 2")
-        if not isinstance(self.symmetrisation_delay, int) or not 0 <= self.symmetrisation_delay <= 64:
-            bad("symmetrisation_delay", self.symmetrisation_delay, "an integer 0 ... 64")
+        if not isinstance(self.symmetrisation_delay, int) or not 0 <= self.symmetrisation_delay <= SERVO_MAX_CYCLES:
+            bad("symmetrisation_delay", self.symmetrisation_delay, f"an integer 0 ... {SERVO_MAX_CYCLES}")
         for name in ("total_ratio", "torque_limit"):
             if not getattr(self, name) > 0.0:
                 bad(name, getattr(self, name), "> 0")
@@ -219,9 +220,9 @@ class IndustrialServo:
     def _ipo_sample(self, angle: float, speed: float) -> None:
         """Take an IPO set point: jerk filter, then shift the fine interpolator's segment."""
         m = self.s.jerk_cycles
-        if not self.started:
+        if not self.started:  # the axis was at rest at the first set point
             self.jerk_angles = [angle] * m
-            self.jerk_speeds = [speed] * m
+            self.jerk_speeds = [0.0] * m
         self.jerk_angles = self.jerk_angles[1:] + [angle]
         self.jerk_speeds = self.jerk_speeds[1:] + [speed]
         p = 0.0
