@@ -21,16 +21,16 @@ def reversal(master, config: LoopConfig, kind: str = "sine", amplitude: float = 
              band: float = REVERSAL_BAND_ARCSEC, progress=None) -> tuple[dict, np.ndarray]:
     """Track a sine or triangle with direction reversals; spike, delay and RMS error in arcsec / s.
 
-    Only steady reversals count: those after the first period of the sine, or after the triangle's
-    first reversal.  Each reversal is followed until the tracking error is back inside ``band``
+    The sine starts from rest, its amplitude faded in over the first period.  Only steady reversals
+    count: those after that period, or after the triangle's first reversal.  Each reversal is followed until the tracking error is back inside ``band``
     [arcsec] or until the next reversal (``harness.metrics.tracking.reversal_metrics``);
     ``windows_s`` reports the window used after each reversal and ``window_s``
     the longest of them.
     """
     if kind == "sine":
-        ref = sine_reference(amplitude, frequency)
+        ref = sine_reference(amplitude, frequency, ramp=1.0 / frequency)  # from rest, over the first period
         stop = cycles / frequency
-        steady = 1.0 / frequency  # after the first period
+        steady = 1.0 / frequency  # after the ramp-in
     elif kind == "triangle":
         ref, stop = triangle_reference(amplitude, speed, accel, cycles)
         steady = 1.5 * amplitude / speed  # after the first reversal

@@ -177,10 +177,10 @@ def _stable_closed_loop(settings: ServoSettings, plant: _Plant, kv: float, loop:
     # poles the loop cannot move stay at z = 1: the plant's uncontrollable ones, and with the speed loop
     # alone (kv = 0) the angle's integrator
     allowed = plant.uncontrollable_at_one + (0 if kv else 1)
-    at_one = np.abs(poles - 1.0) < 1e-6
+    at_one = np.abs(poles - 1.0) < 1e-9
     if np.sum(at_one) > allowed:
         return False
-    return bool(np.all(np.abs(poles[~at_one]) < 1.0 - 1e-12))
+    return bool(np.all(np.abs(poles[~at_one]) < 1.0))
 
 
 def _gain_margin_holds(settings: ServoSettings, plant: _Plant, kv: float, loop: int, gm_min: float) -> bool:

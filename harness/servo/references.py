@@ -68,12 +68,21 @@ def sequence(moves, start: float, v_max: float, a_max: float) -> tuple[Reference
     return ref, read_times
 
 
-def sine_reference(amplitude: float, frequency: float):
-    """theta = A sin(2 pi f t) [rad] and its velocity."""
+def sine_reference(amplitude: float, frequency: float, ramp: float = 0.0):
+    """theta = A e(t) sin(2 pi f t) [rad] and its velocity, from rest.
+
+    ``ramp`` [s] > 0 fades the amplitude in with e(t) = x^2 (3 - 2 x), x = t / ramp (e = 1 after it), so
+    the reference starts at rest with zero speed and finite jerk; 0 gives the plain sine.
+    """
     w = 2 * math.pi * frequency
 
     def ref(t: float) -> tuple[float, float]:
-        return amplitude * math.sin(w * t), amplitude * w * math.cos(w * t)
+        s, c = math.sin(w * t), math.cos(w * t)
+        if ramp > 0.0 and t < ramp:
+            x = max(t, 0.0) / ramp
+            e, de = x * x * (3.0 - 2.0 * x), 6.0 * x * (1.0 - x) / ramp
+            return amplitude * e * s, amplitude * (de * s + e * w * c)
+        return amplitude * s, amplitude * w * c
 
     return ref
 

@@ -232,8 +232,8 @@ class IndustrialServo:
             v += self.jerk_speeds[i]
         p = p / m
         v = v / m
-        if not self.started:
-            self.p1, self.v1 = p, v
+        if not self.started:  # the first segment starts at rest at the first point
+            self.p1, self.v1 = p, 0.0
             self.started = True
         self.p0, self.v0 = self.p1, self.v1
         self.p1, self.v1 = p, v

@@ -204,8 +204,8 @@ static void ipo_sample(industrial_servo *m, double angle, double speed) {
     }
     p = p / n;
     v = v / n;
-    if (!m->started) {
-        m->p1 = p, m->v1 = v;
+    if (!m->started) { /* the first segment starts at rest at the first point */
+        m->p1 = p, m->v1 = 0.0;
         m->started = 1;
     }
     m->p0 = m->p1, m->v0 = m->v1;
