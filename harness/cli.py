@@ -263,6 +263,11 @@ def build_parser() -> argparse.ArgumentParser:
     rev.add_argument("--band", type=positive, default=1.0,
                      help="error band [arcsec] that ends a reversal's window (else the next reversal ends it)")
 
+    lrv = command("load-reversal", "servo-on load reversal: the table held while a load torque reverses, "
+                                   "as a cutting force does (seconds)", commands.cmd_load_reversal)
+    drive_args(lrv)
+    lrv.add_argument("--torque", type=positive, default=200.0, help="table load amplitude [N.m]")
+
     pre = command("preload", "preload sufficiency: lost motion under steady + alternating table load (about 3 s)",
                   commands.cmd_preload)
     pre.add_argument("--preloads", type=number_list(non_negative), default="500,800,1000,1100,1200,1500,2000",

@@ -120,6 +120,7 @@ def closed_loop(args, name: str, run):
     holds the drive, loop, gains, plant parameters and the result.
     """
     from harness.cosim.master import Master
+    from harness.experiments.positioning import commission
     from harness.servo.drives import make_config
 
     controller = default_controller(args.loop, args.controller)
@@ -131,9 +132,14 @@ def closed_loop(args, name: str, run):
         _remove_new_dirs(out, new)  # a refused configuration leaves no empty folder
         raise
     with Master(args.fmu) as master:
+        config = commission(master, config)
         result, record = run(master, config, Progress(f"{name} {args.drive}/{args.loop}"))
     payload = {"experiment": name, "fmu": str(args.fmu), "drive": args.drive, "loop": args.loop, "controller": controller,
                "step_s": config.step, "unit": "arcsec", "gains": config.settings_report(), "plant": config.plant, **result}
+    if config.design is not None:
+        from harness.servo.industrial_design import summary
+
+        payload["servo_design"] = summary(config.design)
     return out, payload, result, record
 
 
@@ -180,6 +186,18 @@ def cmd_reversal(args) -> int:
     print(f"{args.drive} {args.loop}-closed {args.kind}: spike {result[REVERSAL_SPIKE]:.3f} arcsec, "
           f"delay {result[REVERSAL_DELAY] * 1e3:.1f} ms, RMS {result[REVERSAL_RMS]:.3f} arcsec "
           f"({out / 'reversal.json'})")
+    return 0
+
+
+def cmd_load_reversal(args) -> int:
+    from harness.experiments.tracking import load_reversal
+    from harness.metrics.keys import LOAD_REVERSAL_PEAK, LOAD_REVERSAL_SETTLED
+
+    out, payload, result, _ = closed_loop(args, "load-reversal", lambda m, c, p: load_reversal(
+        m, c, torque=args.torque, progress=p))
+    write_json(out / "load-reversal.json", payload)
+    print(f"{args.drive} {args.loop}-closed load reversal +-{args.torque:g} N.m: peak {result[LOAD_REVERSAL_PEAK]:.3f} "
+          f"arcsec, settled +T - -T {result[LOAD_REVERSAL_SETTLED]:.3f} arcsec ({out / 'load-reversal.json'})")
     return 0
 
 

@@ -57,6 +57,17 @@ KEY_UNITS = {
                         "meshB_contact_at_plus_minus", "mesh_preload_per_assembly_force")},
 }
 
+def _servo_units() -> dict:
+    """The industrial servo's settings and inverse-model constants (their one definition, in the physics package)."""
+    from double_worm_drive.control.feedforward import FEEDFORWARD_UNITS
+    from double_worm_drive.control.industrial import SETTING_UNITS
+
+    return {**FEEDFORWARD_UNITS, **SETTING_UNITS}
+
+
+KEY_UNITS.update(_servo_units())
+KEY_UNITS.update({k: ONE for k in ("peak_ratio", "rms_ratio", "designs_evaluated")})
+
 #: Units by key suffix, longest first (``stiffness_Nm_per_arcsec`` before ``_arcsec``).
 SUFFIX_UNITS = (
     ("_Nm_per_arcsec", "N.m/arcsec"),

@@ -24,10 +24,10 @@ from pathlib import Path
 from double_worm_drive.parameters import validate
 
 from harness.cosim.backends import LocalBackend, load_error
-from harness.experiments.positioning import iso230_test, lost_motion
-from harness.experiments.tracking import reversal
+from harness.experiments.positioning import commission, iso230_test, lost_motion
+from harness.experiments.tracking import load_reversal, reversal
 from harness.metrics.iso230 import rotary_targets
-from harness.metrics.keys import REVERSAL
+from harness.metrics.keys import LOAD_REVERSAL, REVERSAL
 from harness.progress import ProgressCallback
 from harness.servo.defaults import LOOPS, control_step, default_controller
 from harness.servo.drives import ALIASES, DRIVES, make_config
@@ -71,19 +71,20 @@ def measure_cell(master, drive: str, loop: str, scope: MatrixScope = FULL, contr
         step = row["step_s"] = step or control_step(controller)
         if master is None:
             raise RuntimeError(load_error() or "no FMU instance")
-        config = make_config(drive, loop, step=step, controller=controller)
+        config = commission(master, make_config(drive, loop, step=step, controller=controller))
         row["gains"] = config.settings_report()
         row["plant"] = validate(config.plant)
         lm, _ = lost_motion(master, config, list(scope.positions), repeats=scope.repeats, progress=progress)
         rev, _ = reversal(master, config, "sine", cycles=scope.sine_cycles)
+        held, _ = load_reversal(master, config)
         iso = None
         if scope.iso_targets is not None:
             iso, _ = iso230_test(master, config, list(scope.iso_targets), runs=scope.iso_runs)
         row.update({"lost_motion_arcsec": lm["lost_motion_arcsec"],
-                    **{key: rev[key] for key in REVERSAL}})
+                    **{key: rev[key] for key in REVERSAL}, **{key: held[key] for key in LOAD_REVERSAL}})
         if iso is not None:
             row.update({f"iso_{k}_arcsec": iso[k] for k in ("A", "B", "R", "E", "M")})
-        row["raw"] = {"lost_motion": lm, "reversal": rev, "iso230": iso}
+        row["raw"] = {"lost_motion": lm, "reversal": rev, "load_reversal": held, "iso230": iso}
         row["status"] = "ok"
     except Exception as exc:  # noqa: BLE001 - a failed cell is a row, not the end of the matrix
         row["status"] = f"error: {' '.join(str(exc).split())}"
@@ -125,7 +126,7 @@ def _fmt(value, digits: int = 2) -> str:
 def format_matrix(rows: list[dict], markdown: bool = False) -> str:
     """The matrix as a text (or Markdown) table; angles in arcsec, delay in ms."""
     with_iso = any("iso_A_arcsec" in r for r in rows)
-    head = ["drive", "loop", "lost motion", "rev. spike", "rev. delay ms", "rev. RMS"]
+    head = ["drive", "loop", "lost motion", "rev. spike", "rev. delay ms", "rev. RMS", "load peak", "load settled"]
     if with_iso:
         head += ["ISO A", "ISO B", "ISO R"]
     lines = []
@@ -134,7 +135,8 @@ def format_matrix(rows: list[dict], markdown: bool = False) -> str:
             lines.append([r["drive"], r["loop"], r["status"]] + [""] * (len(head) - 3))
             continue
         cells = [r["drive"], r["loop"], _fmt(r["lost_motion_arcsec"]), _fmt(r["reversal_spike_arcsec"]),
-                 _fmt(1e3 * r["reversal_delay_s"], 0), _fmt(r["reversal_rms_arcsec"])]
+                 _fmt(1e3 * r["reversal_delay_s"], 0), _fmt(r["reversal_rms_arcsec"]),
+                 _fmt(r.get("load_reversal_peak_arcsec")), _fmt(r.get("load_reversal_settled_arcsec"))]
         if with_iso:
             cells += [_fmt(r.get(f"iso_{k}_arcsec")) for k in ("A", "B", "R")]
         lines.append(cells)

@@ -10,10 +10,12 @@ it; then a hold, at whose end the position is read (mean of the last 20 ms).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 
+from harness.metrics.duty import motor_duty, standstill_hunting
 from harness.metrics.iso230 import evaluate
 from harness.progress import ProgressCallback
 from harness.servo.loop import LoopConfig, run_loop
@@ -25,6 +27,24 @@ SLOW = (8e-3, 0.02)     # final approach: worm sliding 0.055 m/s (5.5 x Stribeck
 APPROACH = 3e-3         # rad (206 arcsec): reaches the slow speed and takes up any gap and wind-up
 HOLD = 0.3              # s
 READ_WINDOW = 0.02      # s
+#: Dwell window [s] at the end of each hold over which the standstill hunting (peak-to-peak) is taken.
+HUNTING_WINDOW = 0.1
+#: Peak and continuous (RMS) torque ratings of each motor [N.m]: the same motor on every drive.  A servo
+#: motor's peak is typically about three times its continuous rating; 20 N.m is the release-0.2 limit.
+MOTOR_PEAK_TORQUE = 20.0
+MOTOR_RMS_TORQUE = 7.0
+
+
+def servo_report(record: np.ndarray, config: LoopConfig, read_times) -> dict:
+    """The motors' peak and RMS torque against their ratings, and the standstill hunting at each read [arcsec]."""
+    motors = {"motorA": record["motorA.torque"]}
+    if config.motors == 2:
+        motors["motorB"] = record["motorB.torque"]
+    hunting = standstill_hunting(record["time"], record["table.angle"] * ARCSEC_PER_RAD, read_times, HUNTING_WINDOW)
+    return {"motor_duty": motor_duty(record["time"], motors, MOTOR_PEAK_TORQUE, MOTOR_RMS_TORQUE),
+            "motor_ratings_Nm": {"peak": MOTOR_PEAK_TORQUE, "rms": MOTOR_RMS_TORQUE},
+            "standstill_hunting_window_s": HUNTING_WINDOW,
+            "standstill_hunting_arcsec": hunting["max"], "standstill_hunting_per_dwell_arcsec": hunting["per_dwell"]}
 
 
 def _positioning(target: float, side: int, approach: float, hold: float) -> list[tuple]:
@@ -39,6 +59,30 @@ def _read(record: np.ndarray, times: list[float], window: float = READ_WINDOW) -
         sel = (t > tr - window - 1e-9) & (t <= tr + 1e-9)
         out.append(record["table.angle"][sel].mean())
     return np.array(out)
+
+
+#: Commissioning of the backlash compensation: one position [rad], its approach as in the lost-motion test.
+COMMISSIONING_POSITION = math.radians(30.0)
+_COMMISSIONED: dict = {}
+
+
+def commission(master, config: LoopConfig) -> LoopConfig:
+    """The configuration with its backlash compensation measured, as at a machine's commissioning.
+
+    The lost motion of the uncompensated axis at one position (:data:`COMMISSIONING_POSITION`, one
+    approach from each side at the slow approach speed) becomes the MD32450-style reversal offset; the
+    experiments then score it at other positions and speeds.  A configuration without
+    ``commission_backlash`` is returned unchanged.  Measured once per plant and servo in a process.
+    """
+    if not config.commission_backlash:
+        return config
+    key = (tuple(sorted(config.plant.items())), config.servo)
+    if key not in _COMMISSIONED:
+        bare = dataclasses.replace(config, commission_backlash=False)
+        result, _ = lost_motion(master, bare, [COMMISSIONING_POSITION], repeats=1)
+        _COMMISSIONED[key] = max(0.0, result["lost_motion_arcsec"] / ARCSEC_PER_RAD)
+    servo = dataclasses.replace(config.servo, backlash_compensation=_COMMISSIONED[key])
+    return dataclasses.replace(config, servo=servo, commission_backlash=False)
 
 
 def lost_motion(master, config: LoopConfig, positions, repeats: int = 3, approach: float = APPROACH,
@@ -67,7 +111,8 @@ def lost_motion(master, config: LoopConfig, positions, repeats: int = 3, approac
     per_pos = [float(np.mean(offsets["+"][i]) - np.mean(offsets["-"][i])) for i in range(len(positions))]
     return {"positions_deg": [math.degrees(p) for p in positions], "repeats": repeats,
             "offsets_plus_side_arcsec": offsets["+"], "offsets_minus_side_arcsec": offsets["-"],
-            "lost_motion_per_position_arcsec": per_pos, "lost_motion_arcsec": float(np.mean(per_pos))}, record
+            "lost_motion_per_position_arcsec": per_pos, "lost_motion_arcsec": float(np.mean(per_pos)),
+            **servo_report(record, config, reads[2::2])}, record
 
 
 def iso230_test(master, config: LoopConfig, targets, runs: int = 5, overrun: float = math.radians(3.0),
@@ -105,4 +150,5 @@ def iso230_test(master, config: LoopConfig, targets, runs: int = 5, overrun: flo
     result = {"targets_deg": np.degrees(targets).tolist(), "runs": runs,
               "deviations_up_arcsec": dev["up"].tolist(), "deviations_down_arcsec": dev["down"].tolist()}
     result.update({k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in metrics.items()})
+    result.update(servo_report(record, config, read_times))
     return result, record

@@ -6,7 +6,8 @@ import math
 import numpy as np
 
 from harness.experiments.positioning import SLOW
-from harness.metrics.keys import EXPERIMENT_ALIASES, REVERSAL_DELAY, REVERSAL_RMS, REVERSAL_SPIKE, with_aliases
+from harness.metrics.keys import (EXPERIMENT_ALIASES, LOAD_REVERSAL_PEAK, LOAD_REVERSAL_SETTLED, REVERSAL_DELAY,
+                                  REVERSAL_RMS, REVERSAL_SPIKE, with_aliases)
 from harness.metrics.tracking import limit_cycle, reversal_metrics
 from harness.servo.loop import LoopConfig, run_loop
 from harness.servo.references import sequence, sine_reference, triangle_reference
@@ -61,3 +62,54 @@ def hold_at_rest(master, config: LoopConfig, target: float = 1e-3, settle: float
     return {"target_deg": math.degrees(target), "amplitude_arcsec": lc["amplitude"], "period_s": lc["period_s"],
             "limit_cycle": lc["oscillating"],
             "mean_error_arcsec": float(np.mean((target - record["table.angle"][sel]) * ARCSEC_PER_RAD))}, record
+
+
+#: Servo-on load reversal: table load [N.m] (a cutting torque well inside the double drive's preload
+#: capacity 2 |P0| r2 = 1.2 kN.m), its ramp and hold times [s], and the settled-read window [s].
+LOAD_TORQUE = 200.0
+LOAD_RAMP = 0.05
+LOAD_HOLD = 0.3
+LOAD_READ = 0.02
+
+
+def load_reversal(master, config: LoopConfig, torque: float = LOAD_TORQUE, ramp: float = LOAD_RAMP,
+                  hold: float = LOAD_HOLD, progress=None) -> tuple[dict, np.ndarray]:
+    """Hold the table at its rest position with the servo on while a table load reverses (arcsec, s).
+
+    The load ramps to +T, holds, ramps through zero to -T, holds, and ramps back to zero, as a cutting
+    force does when the cut changes direction.  This is what a drive's preload is for: backlash
+    compensation moves the set point at a *commanded* reversal, not at a load reversal.  Reports the
+    largest |deviation| from the held angle over the run, and the settled angle at +T minus at -T
+    (the servo's lost motion under load; a drive with a gap shows at least 2 b / r_b2 semi-closed).
+    """
+    t_plus = hold + ramp  # the load reaches +T at `ramp` and holds to here
+    t_minus = t_plus + 2 * ramp + hold
+    stop = t_minus + ramp + hold
+
+    def load(t):
+        if t < ramp:
+            return torque * t / ramp
+        if t < t_plus:
+            return torque
+        if t < t_plus + 2 * ramp:
+            return torque * (1.0 - (t - t_plus) / ramp)
+        if t < t_minus:
+            return -torque
+        if t < t_minus + ramp:
+            return -torque * (1.0 - (t - t_minus) / ramp)
+        return 0.0
+
+    stop = round(math.ceil(stop / config.step) * config.step, 9)
+    record = run_loop(master, config, lambda t: (0.0, 0.0), stop, load=load, progress=progress)
+    t = record["time"]
+    angle = record["table.angle"] * ARCSEC_PER_RAD
+    held = angle[0]
+
+    def settled(t_end):
+        return float(np.mean(angle[(t > t_end - LOAD_READ - 1e-9) & (t <= t_end + 1e-9)]))
+
+    plus, minus = settled(t_plus), settled(t_minus)
+    result = {"torque_Nm": torque, "ramp_s": ramp, "hold_s": hold,
+              LOAD_REVERSAL_PEAK: float(np.max(np.abs(angle - held))), LOAD_REVERSAL_SETTLED: plus - minus,
+              "angle_at_plus_arcsec": plus - held, "angle_at_minus_arcsec": minus - held}
+    return result, record

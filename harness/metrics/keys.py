@@ -16,6 +16,11 @@ REVERSAL_DELAY = "reversal_delay_s"
 #: RMS tracking error over the run [arcsec].
 REVERSAL_RMS = "reversal_rms_arcsec"
 REVERSAL = (REVERSAL_SPIKE, REVERSAL_DELAY, REVERSAL_RMS)
+#: Servo-on load reversal: the largest deviation from the held position while the load reverses [arcsec],
+#: and the settled table angle at +T minus at -T [arcsec] (the servo's lost motion under load).
+LOAD_REVERSAL_PEAK = "load_reversal_peak_arcsec"
+LOAD_REVERSAL_SETTLED = "load_reversal_settled_arcsec"
+LOAD_REVERSAL = (LOAD_REVERSAL_PEAK, LOAD_REVERSAL_SETTLED)
 
 #: Deprecated aliases, by report: old key -> canonical key.  Removed in the release after 0.2.
 EXPERIMENT_ALIASES = {"spike_max_arcsec": REVERSAL_SPIKE, "delay_mean_s": REVERSAL_DELAY,

@@ -60,6 +60,11 @@ for _family, (_base, _law) in FAMILIES.items():
         DRIVES[_family] = (_base, _law)
     for _suffix, _gap in GAPS.items():
         DRIVES[f"{_family}-{_suffix}"] = ({**_base, "mesh.backlash": _gap}, _law)
+#: Conventional drives with the CNC's backlash compensation (MD32450; industrial servo, semi-closed only):
+#: the set-point offset is measured at commissioning (:func:`harness.experiments.positioning.commission`).
+BACKLASH_COMPENSATED = tuple(f"single-{suffix}-bc" for suffix in GAPS)
+for _name in BACKLASH_COMPENSATED:
+    DRIVES[_name] = DRIVES[_name[:-3]]
 DRIVES.update({alias: DRIVES[name] for alias, name in ALIASES.items()})
 #: Gap variants whose assembly force :func:`make_config` sets by :func:`equal_preload_force`.
 _PRELOAD_FOR_GAP = frozenset(f"{family}-{suffix}" for family in EQUAL_PRELOAD for suffix in GAPS)
@@ -79,6 +84,8 @@ def drive_plant(drive: str, overrides: dict | None = None, internal_step: float 
     if drive not in DRIVES:
         raise ValueError(f"unknown drive {drive!r}; choose from {', '.join(DRIVES)}")
     drive = ALIASES.get(drive, drive)
+    if drive in BACKLASH_COMPENSATED:
+        drive = drive[:-3]
     plant = {**DRIVES[drive][0], **(overrides or {}), "solver.internalStep": internal_step}
     if drive in _PRELOAD_FOR_GAP and "preload.assemblyForce" not in (overrides or {}):
         plant["preload.assemblyForce"] = equal_preload_force(plant)
@@ -102,11 +109,16 @@ def make_config(drive: str, loop: str, overrides: dict | None = None, step: floa
     step = control_step(controller) if step is None else step
     plant = drive_plant(drive, overrides, internal_step)
     drive = ALIASES.get(drive, drive)
+    if drive in BACKLASH_COMPENSATED and (controller != "industrial" or loop != "semi"):
+        raise ValueError(f"{drive}: backlash compensation is offered with the industrial servo, semi-closed")
     if controller == "industrial":
         if law is not None:
             raise ValueError("the industrial servo has its own torque distribution; --law is for the baselines")
-        return industrial_config(drive, plant, loop, step, torque_limit)
+        config = industrial_config(drive, plant, loop, step, torque_limit)
+        config.commission_backlash = drive in BACKLASH_COMPENSATED
+        return config
     law_name = DRIVES[drive][1]
+    drive = drive[:-3] if drive in BACKLASH_COMPENSATED else drive
     if law is not None:
         if law not in LAWS:
             raise ValueError(f"unknown torque law {law!r}; choose from {', '.join(LAWS)}")

@@ -198,6 +198,26 @@ def _gain_margin_holds(settings: ServoSettings, plant: _Plant, kv: float, loop: 
     return _stable_closed_loop(replace(settings, speed_kp=settings.speed_kp * factor), plant, 0.0, loop)
 
 
+def pole_gain_margin(settings: ServoSettings, plant: _Plant, kv: float, loop: int, top: float = 60.0) -> float:
+    """Gain margin [dB] from the closed-loop poles: the largest rise of the outer gain (Kv, or the speed PI's
+    gain when ``kv`` is 0) that keeps the loop stable, by bisection to 0.01 dB (``top``: inf above it)."""
+    def stable(db):
+        factor = 10.0 ** (db / 20.0)
+        if kv:
+            return _stable_closed_loop(settings, plant, kv * factor, loop)
+        return _stable_closed_loop(replace(settings, speed_kp=settings.speed_kp * factor), plant, 0.0, loop)
+
+    if not stable(0.0):
+        return float("nan")
+    if stable(top):
+        return float("inf")
+    low, high = 0.0, top
+    while high - low > 0.01:
+        mid = 0.5 * (low + high)
+        low, high = (mid, high) if stable(mid) else (low, mid)
+    return low
+
+
 def _biquad_ss(coeffs, dt):
     a, b, c, d = coeffs.state_space()
     return ct.ss(np.array(a), np.array(b).reshape(2, 1), np.array(c).reshape(1, 2), np.array([[d]]), dt)
@@ -326,6 +346,9 @@ def design(params: dict, loop: str, servo_clock: float = SERVO_CLOCK, ipo_cycles
     if best_kv is None:
         raise ValueError("no position gain Kv meets the margins without overshoot")
     settings = replace(speed_settings, kv=best_kv[0])
+    for state, p in plants.items():  # report the gain margins of the poles (the response's are ambiguous here)
+        speed_m[state]["gain_margin_dB"] = pole_gain_margin(speed_settings, p, 0.0, loop_index)
+        best_kv[1][state]["gain_margin_dB"] = pole_gain_margin(settings, p, settings.kv, loop_index)
     relative = None
     if chains == 2:
         settings, relative = _design_relative(params, settings, w, pm_min, gm_min)
@@ -362,4 +385,17 @@ def _design_relative(params, settings: ServoSettings, w, pm_min, gm_min):
                 and all(_gain_margin_holds(trial, p, float(kv), 0, gm_min) for p in plants.values()):
             kv_rel = float(kv)
     out = replace(settings, relative_kp=trial.speed_kp, relative_tn=trial.speed_tn, relative_kv=kv_rel or 0.0)
+    for state, p in plants.items():
+        margins[state]["gain_margin_dB"] = pole_gain_margin(trial, p, 0.0, 0)
     return out, {"speed": margins, "kv": kv_rel, "bandwidth_rad_s": bw}
+
+
+def summary(result: dict) -> dict:
+    """The JSON report of a :func:`design`: margins of each loop in both friction states, crossovers,
+    the chosen filters and the symmetrisation (units by key suffix)."""
+    s = result["settings"]
+    return {"speed_loop": result["speed_margins"], "speed_crossover_rad_s": result["speed_bandwidth_rad_s"],
+            "position_loop": result["position_margins"], "relative_loop": result["relative_margins"],
+            "kv": s.kv, "lowpass_frequency": s.lowpass_frequency, "notch1_frequency": s.notch1_frequency,
+            "notch2_frequency": s.notch2_frequency, "symmetrisation_time_s": result["symmetrisation_time_s"],
+            "designs_evaluated": result["designs_evaluated"], "pm_min_deg": PM_MIN, "gm_min_dB": GM_MIN}

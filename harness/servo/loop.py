@@ -59,6 +59,9 @@ class LoopConfig:
     #: step the industrial servo with its C twin in a compiled loop (``servo.compiled_servo``); False: the
     #: Python specification through fmpy, the reference path (the same record bit for bit)
     compiled: bool = True
+    #: a conventional drive whose backlash compensation is measured at commissioning before it runs
+    #: (``harness.experiments.positioning.commission``); False once measured
+    commission_backlash: bool = False
     #: the design behind ``servo`` (``harness.servo.industrial_design.design``: margins, crossover, filters)
     design: dict | None = None
 

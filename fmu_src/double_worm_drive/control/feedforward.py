@@ -64,6 +64,15 @@ class FeedForward:
         return FeedForward(**values)
 
 
+#: Unit of every constant of :class:`FeedForward` (for reports).
+FEEDFORWARD_UNITS = {
+    "n_chains": "1", "total_ratio": "1", "motor_inertia": "kg.m2", "motor_damping": "N.m.s/rad",
+    "load_inertia": "kg.m2", "bearing_coulomb": "N.m", "bearing_static": "N.m", "bearing_stribeck": "rad/s",
+    "bearing_viscous": "N.m.s/rad", "lead": "m/rad", "pitch_radius": "m", "sliding_ratio": "m/rad",
+    "friction": "1", "static_friction": "1", "stribeck_velocity": "m/s", "preload_force": "N",
+}
+
+
 def faded_sign(v: float, v_fade: float) -> float:
     """sign(v) faded linearly to 0 inside |v| < v_fade [1]."""
     r = v / v_fade

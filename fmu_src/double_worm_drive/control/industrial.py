@@ -141,6 +141,18 @@ class ServoSettings:
         lag_coefficient(self.current_time, self.servo_clock)
 
 
+#: Unit of every setting (for reports; angles and speeds at the table, torques per motor).
+SETTING_UNITS = {
+    "servo_clock": "s", "ipo_cycles": "1", "jerk_cycles": "1", "loop": "1", "motors": "1", "total_ratio": "1",
+    "motor_counts": "1", "table_counts": "1", "kv": "1/s", "speed_kp": "N.m.s/rad", "speed_tn": "s",
+    "speed_filter_time": "s", "lowpass_frequency": "Hz", "lowpass_damping": "1", "notch1_frequency": "Hz",
+    "notch1_width": "1", "notch1_depth": "1", "notch2_frequency": "Hz", "notch2_width": "1", "notch2_depth": "1",
+    "current_time": "s", "symmetrisation_time": "s", "symmetrisation_delay": "1", "speed_feedforward": "1",
+    "qec_amplitude": "rad/s", "qec_time": "s", "relative_kv": "1/s", "relative_kp": "N.m.s/rad", "relative_tn": "s",
+    "torque_limit": "N.m", "standstill_window": "rad", "backlash_compensation": "rad", "backlash_ramp_time": "s",
+}
+
+
 def quantize(angle: float, counts_per_rev: int) -> float:
     """Nearest whole encoder count [rad]."""
     inc = TWO_PI / counts_per_rev
