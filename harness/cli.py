@@ -283,6 +283,9 @@ def build_parser() -> argparse.ArgumentParser:
                    details="Ctrl-C writes compare.json and compare.md with the cells that finished.")
     matrix_args(cmp_, 1)
     cmp_.add_argument("--short", action="store_true", help="short matrix (the demo's): no ISO 230-2")
+    cmp_.add_argument("--controllers", type=names(list(CONTROLLERS)), default=None,
+                      help="comma-separated servos, each a set of rows (default: industrial); "
+                           "pid,cascade,industrial adds the 1 kHz baselines")
 
     swp = command("sweep", "run the cases of a TOML file (grid or list) locally or on Dask; one table "
                            "(run time: the sum of its cases)", commands.cmd_sweep,

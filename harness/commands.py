@@ -222,17 +222,19 @@ def cmd_preload(args) -> int:
 
 def cmd_compare(args) -> int:
     from harness.cosim.backends import LocalBackend
-    from harness.experiments.matrix import FULL, SHORT, compare, format_matrix
+    from harness.experiments.matrix import FULL, SHORT, cells_of, compare, format_matrix
     from harness.experiments.plots import matrix_plot
 
     out = out_dir(args, "compare")
     scope = SHORT if args.short else FULL
     recorder = RowRecorder(LocalBackend(args.jobs))
+    controllers = args.controllers or [None]
     try:
-        rows = compare(args.fmu, args.drives, args.loops, scope, progress=Progress("compare"), backend=recorder)
+        rows = compare(args.fmu, args.drives, args.loops, scope, progress=Progress("compare"), backend=recorder,
+                       controllers=controllers)
     except KeyboardInterrupt:
-        cells = [(d, lp) for d in args.drives for lp in args.loops]
-        done = sorted(recorder.rows, key=lambda r: cells.index((r["drive"], r["loop"])))
+        cells = cells_of(args.drives, args.loops, controllers)
+        done = sorted(recorder.rows, key=lambda r: cells.index((r["drive"], r["loop"], r["requested_controller"])))
         write_compare(args, out, scope, done, interrupted=True)
         raise KeyboardInterrupt(f"interrupted after {len(done)} of {len(cells)} cells; the partial matrix of the "
                                 f"finished cells is in {out / 'compare.json'} and compare.md") from None

@@ -88,6 +88,8 @@ DISPLAY_UNIT_OF = {
 
 #: The SSP's closed loop: drive and loop of harness.servo.drives, built-in reference, stop time [s].
 LOOP_DRIVE = ("double", "semi")
+#: The controller FMU runs the 1 kHz baselines (the industrial servo runs in the harness, natively compiled)
+LOOP_CONTROLLER = "pid"
 LOOP_REFERENCE = {"source": 1, "amplitude": 0.00872664625997165, "frequency": 0.5, "startTime": 0.0}  # 0.5 deg
 LOOP_STOP = 1.0
 
@@ -338,7 +340,7 @@ def loop_configuration():
     """The harness loop configuration the SSP reproduces (python-control design of LOOP_DRIVE)."""
     from harness.servo.drives import make_config
 
-    return make_config(*LOOP_DRIVE)
+    return make_config(*LOOP_DRIVE, controller=LOOP_CONTROLLER)
 
 
 def build_ssp(out_dir: Path, plant: Path, controller: Path) -> Path:

@@ -24,7 +24,7 @@ InputFunction = Callable[[float, Mapping[str, float]], Mapping[str, float]]
 _STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
 
 #: The plant FMU the CLI and the campaigns use unless told otherwise (relative to the working directory).
-DEFAULT_FMU = Path("dist") / "DoubleWormDrive.fmu"
+DEFAULT_FMU = Path("dist") / "native" / "DoubleWormDrive.fmu"
 
 
 def require_fmu(path: str | Path) -> Path:

@@ -30,7 +30,7 @@ from harness.metrics.iso230 import rotary_targets
 from harness.metrics.keys import LOAD_REVERSAL, REVERSAL
 from harness.progress import ProgressCallback
 from harness.servo.defaults import LOOPS, control_step, default_controller
-from harness.servo.drives import ALIASES, DRIVES, make_config
+from harness.servo.drives import ALIASES, BACKLASH_COMPENSATED, DRIVES, make_config
 
 #: Drives of the matrix: preloaded double worm (plain and with friction feed-forward) at the default
 #: gear-mesh gap, and every drive (those two, electrical bias, conventional) at half-gaps of 0, 5 and 20 um.
@@ -65,7 +65,8 @@ def measure_cell(master, drive: str, loop: str, scope: MatrixScope = FULL, contr
     records the cell's complete plant parameters under ``plant``.
     """
     t0 = time.perf_counter()
-    row = {"drive": drive, "loop": loop, "controller": controller, "step_s": step}
+    row = {"drive": drive, "loop": loop, "controller": controller, "requested_controller": controller,
+           "step_s": step}
     try:
         controller = row["controller"] = default_controller(loop, controller)
         step = row["step_s"] = step or control_step(controller)
@@ -98,21 +99,30 @@ def cell_task(payload, master) -> dict:
     return measure_cell(master, drive, loop, scope, controller, step)
 
 
+def cells_of(drives, loops, controllers) -> list[tuple[str, str, str]]:
+    """The (drive, loop, controller) cells of a matrix, in that nesting order, without the combinations that
+    do not exist: backlash compensation (``-bc``) is offered semi-closed on the industrial servo only."""
+    return [(d, lp, c) for d in drives for lp in loops for c in controllers
+            if d not in BACKLASH_COMPENSATED or (lp == "semi" and c == "industrial")]
+
+
 def compare(fmu: str | Path, drives=MATRIX_DRIVES, loops=LOOPS, scope: MatrixScope = FULL, jobs: int = 1,
             controller: str | None = None, step: float | None = None,
-            progress: ProgressCallback | None = None, backend=None) -> list[dict]:
-    """Measure every (drive, loop) cell; rows in the order of ``drives`` x ``loops``.
+            progress: ProgressCallback | None = None, backend=None, controllers=None) -> list[dict]:
+    """Measure every (drive, loop, controller) cell of :func:`cells_of`; rows in that order.
 
+    ``controllers`` (default: ``(controller,)``, None meaning each loop's default servo) are the servos;
     ``backend`` (default: :class:`LocalBackend` with ``jobs`` processes) runs the cells.
     """
-    cells = [(d, lp) for d in drives for lp in loops]
+    controllers = tuple(controllers) if controllers else (controller,)
+    cells = cells_of(drives, loops, controllers)
     fmu = str(Path(fmu).resolve())
     backend = backend or LocalBackend(jobs)
     rows: dict = {}
     failed = 0
-    payloads = [(d, lp, scope, controller, step) for d, lp in cells]
+    payloads = [(d, lp, scope, c, step) for d, lp, c in cells]
     for row in backend.map(cell_task, payloads, fmu):
-        rows[(row["drive"], row["loop"])] = row
+        rows[(row["drive"], row["loop"], row["requested_controller"])] = row
         failed += row["status"] != "ok"
         if progress:
             progress(len(rows), len(cells), failed)
@@ -126,15 +136,17 @@ def _fmt(value, digits: int = 2) -> str:
 def format_matrix(rows: list[dict], markdown: bool = False) -> str:
     """The matrix as a text (or Markdown) table; angles in arcsec, delay in ms."""
     with_iso = any("iso_A_arcsec" in r for r in rows)
-    head = ["drive", "loop", "lost motion", "rev. spike", "rev. delay ms", "rev. RMS", "load peak", "load settled"]
+    servos = len({r.get("controller") for r in rows}) > 1
+    head = ["drive", "loop"] + (["servo"] if servos else []) + ["lost motion", "rev. spike", "rev. delay ms", "rev. RMS", "load peak", "load settled"]
     if with_iso:
         head += ["ISO A", "ISO B", "ISO R"]
     lines = []
     for r in rows:
+        first = [r["drive"], r["loop"]] + ([str(r.get("controller"))] if servos else [])
         if r["status"] != "ok":
-            lines.append([r["drive"], r["loop"], r["status"]] + [""] * (len(head) - 3))
+            lines.append(first + [r["status"]] + [""] * (len(head) - len(first) - 1))
             continue
-        cells = [r["drive"], r["loop"], _fmt(r["lost_motion_arcsec"]), _fmt(r["reversal_spike_arcsec"]),
+        cells = first + [_fmt(r["lost_motion_arcsec"]), _fmt(r["reversal_spike_arcsec"]),
                  _fmt(1e3 * r["reversal_delay_s"], 0), _fmt(r["reversal_rms_arcsec"]),
                  _fmt(r.get("load_reversal_peak_arcsec")), _fmt(r.get("load_reversal_settled_arcsec"))]
         if with_iso:
@@ -145,5 +157,5 @@ def format_matrix(rows: list[dict], markdown: bool = False) -> str:
         out += ["| " + " | ".join(c) + " |" for c in lines]
         return "\n".join(out)
     widths = [max(len(str(x)) for x in col) for col in zip(head, *lines)]
-    fmt = "  ".join(f"{{:{'<' if i < 2 else '>'}{w}}}" for i, w in enumerate(widths))
+    fmt = "  ".join(f"{{:{'<' if i < (3 if servos else 2) else '>'}{w}}}" for i, w in enumerate(widths))
     return "\n".join([fmt.format(*head), "  ".join("-" * w for w in widths)] + [fmt.format(*c) for c in lines])

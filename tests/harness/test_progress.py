@@ -29,8 +29,8 @@ def test_a_gain_design_that_is_not_cached_announces_itself_once(monkeypatch, cap
     monkeypatch.setattr(drives, "_SEEDED", {})
     monkeypatch.setattr(drives, "_BY_MODEL", {})
     monkeypatch.setattr(drives, "design_hook", design_notice)
-    drives.make_config("single-b0", "semi")
-    drives.make_config("single-b0", "semi")  # cached: no second design, no second line
+    drives.make_config("single-b0", "semi", controller="pid")
+    drives.make_config("single-b0", "semi", controller="pid")  # cached: no second design, no second line
     err = capsys.readouterr().err.splitlines()
     assert len(designed) == 1
     assert err == ["designing gains for single-b0/semi (pid, python-control: a few seconds) ..."]

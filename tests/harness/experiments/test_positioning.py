@@ -38,7 +38,7 @@ def master(plant_fmu):
 
 @pytest.mark.parametrize("drive", ["single-b5", "single-b0"])
 def test_conventional_semi_closed_lost_motion_is_backlash_plus_windup(master, drive):
-    config = make_config(drive, "semi")
+    config = make_config(drive, "semi", controller="pid")
     result, _ = lost_motion(master, config, [0.0], repeats=1)
     expected = analytic_lost_motion(config.plant)
     assert result["lost_motion_arcsec"] == pytest.approx(expected, rel=0.05)
@@ -47,7 +47,7 @@ def test_conventional_semi_closed_lost_motion_is_backlash_plus_windup(master, dr
 
 
 def test_conventional_semi_closed_iso230_reversal_value(master):
-    config = make_config("single-b20", "semi")
+    config = make_config("single-b20", "semi", controller="pid")
     result, _ = iso230_test(master, config, np.radians([0.0, 1.3, 2.1, 3.7]), runs=2,
                             overrun=math.radians(0.5))
     expected = analytic_lost_motion(config.plant)
@@ -59,15 +59,15 @@ def test_conventional_semi_closed_iso230_reversal_value(master):
 
 def test_experiment_step_does_not_change_the_measured_lost_motion(master):
     """EXPERIMENT_STEP (4e-5 s) against the plant's own accuracy rule (about 1e-5 s)."""
-    fast = lost_motion(master, make_config("single-b5", "semi"), [0.0], repeats=1)[0]
-    exact = lost_motion(master, make_config("single-b5", "semi", internal_step=0.0), [0.0], repeats=1)[0]
+    fast = lost_motion(master, make_config("single-b5", "semi", controller="pid"), [0.0], repeats=1)[0]
+    exact = lost_motion(master, make_config("single-b5", "semi", internal_step=0.0, controller="pid"), [0.0], repeats=1)[0]
     assert fast["lost_motion_arcsec"] == pytest.approx(exact["lost_motion_arcsec"], rel=0.01)
 
 
 @pytest.mark.parametrize("experiment", ["lost_motion", "iso230_test"])
 def test_reference_starts_at_the_table_rest_without_a_jump(master, experiment):
     """The table rests at 0: the reference starts there and moves with bounded acceleration (no step at t = 0)."""
-    config = make_config("single-b0", "semi")
+    config = make_config("single-b0", "semi", controller="pid")
     if experiment == "lost_motion":
         _, record = lost_motion(master, config, [math.radians(30.0)], repeats=1)
     else:

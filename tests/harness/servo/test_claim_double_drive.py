@@ -28,7 +28,7 @@ def _move(master, config, target=2e-3):
 
 
 def test_synchronized_pair_keeps_the_preload_through_a_move(master):
-    rec, target = _move(master, make_config("double", "semi"))
+    rec, target = _move(master, make_config("double", "semi", controller="pid"))
     assert np.all(rec["meshA.contact"] == 1) and np.all(rec["meshB.contact"] == -1)
     assert np.max(rec["meshB.force"]) < -100.0  # never near separation
     assert abs(rec["table.angle"][-1] - target) * ARCSEC < 10.0  # and it did move there
@@ -36,7 +36,7 @@ def test_synchronized_pair_keeps_the_preload_through_a_move(master):
 
 def test_direction_split_does_not_move_the_self_locking_drive(master):
     """The trailing worm self-locks and its drag (mu) is below its breakaway (mu_s)."""
-    config = make_config("double", "semi")
+    config = make_config("double", "semi", controller="pid")
     worm_force = DriveModel(config.plant).outputs()["wormA.force"]
     config.law = DirectionSplit.for_plant(config.plant | DriveModel(config.plant).params, worm_force)
     rec, target = _move(master, config)
@@ -47,8 +47,8 @@ def test_direction_split_does_not_move_the_self_locking_drive(master):
 
 
 def test_friction_feed_forward_reduces_the_reversal_spike(master):
-    plain = reversal(master, make_config("double", "semi"), "sine", cycles=1)[0]
-    ff = reversal(master, make_config("double-ff", "semi"), "sine", cycles=1)[0]
+    plain = reversal(master, make_config("double", "semi", controller="pid"), "sine", cycles=1)[0]
+    ff = reversal(master, make_config("double-ff", "semi", controller="pid"), "sine", cycles=1)[0]
     assert ff["reversal_spike_arcsec"] < 0.5 * plain["reversal_spike_arcsec"]
     assert ff["reversal_rms_arcsec"] < 0.5 * plain["reversal_rms_arcsec"]
 
@@ -65,7 +65,7 @@ ISO_TARGETS = np.radians([0.0, 1.3, 2.9])
 
 
 def test_double_drive_semi_closed_iso_reversal_is_the_windup_alone(master):
-    config = make_config("double", "semi", NO_STRIBECK)
+    config = make_config("double", "semi", NO_STRIBECK, controller="pid")
     result, rec = iso230_test(master, config, ISO_TARGETS, runs=2, overrun=math.radians(0.5))
     t_s = DriveModel(config.plant, assemble=False).params["table.staticTorque"]
     windup = t_s * chain_compliance(config.plant) * ARCSEC
@@ -82,7 +82,7 @@ def test_double_drive_semi_closed_iso_reversal_is_the_windup_alone(master):
 
 
 def test_double_drive_semi_closed_reversal_vanishes_without_table_friction(master):
-    config = make_config("double", "semi", {**NO_STRIBECK, "table.coulombTorque": 0.0, "table.staticTorque": 0.0})
+    config = make_config("double", "semi", {**NO_STRIBECK, "table.coulombTorque": 0.0, "table.staticTorque": 0.0}, controller="pid")
     result, _ = iso230_test(master, config, ISO_TARGETS, runs=2, overrun=math.radians(0.5))
     assert abs(result["B"]) < 0.05
 
@@ -99,7 +99,7 @@ def test_the_preload_takes_up_the_gap_that_the_conventional_drive_loses(master):
     from harness.experiments.positioning import lost_motion
 
     def measured(drive):
-        result, _ = lost_motion(master, make_config(drive, "semi"), [math.radians(30.0)], repeats=1)
+        result, _ = lost_motion(master, make_config(drive, "semi", controller="pid"), [math.radians(30.0)], repeats=1)
         return result["lost_motion_arcsec"]
 
     model = DriveModel({}, assemble=False)

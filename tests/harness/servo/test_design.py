@@ -22,7 +22,7 @@ FRICTIONLESS = {"table.coulombTorque": 0.0, "table.staticTorque": 0.0,
 
 
 def test_linear_prediction_matches_cosimulated_step(plant_fmu):
-    config = make_config("single-b0", "semi", overrides=FRICTIONLESS)
+    config = make_config("single-b0", "semi", overrides=FRICTIONLESS, controller="pid")
     d = design(config.plant, "semi")
     loop = ct.c2d(config.gains.transfer_function(), 1e-3, "tustin") * ct.c2d(d["model"].plant("semi"), 1e-3, "zoh")
     t = np.arange(0, 0.5, 1e-3)

@@ -32,7 +32,7 @@ def test_an_explicit_assembly_force_is_kept():
 
 def test_the_0_2_name_ebias_is_the_gapless_bias_drive():
     assert drive_plant("ebias") == drive_plant("ebias-b0")
-    assert make_config("ebias", "semi").law == make_config("ebias-b0", "semi").law
+    assert make_config("ebias", "semi", controller="pid").law == make_config("ebias-b0", "semi").law
 
 
 def test_gap_variants_share_one_design_which_equals_a_fresh_one(monkeypatch):
@@ -45,6 +45,6 @@ def test_gap_variants_share_one_design_which_equals_a_fresh_one(monkeypatch):
     monkeypatch.setattr(drives, "_SEEDED", {})
     monkeypatch.setattr(drives, "_BY_MODEL", {})
     monkeypatch.setattr(drives, "_designed", lambda *key: calls.append(key) or real(*key))
-    gains = [make_config(name, "semi").gains for name in ("double", "double-b0", "double-b20", "double-ff-b5")]
+    gains = [make_config(name, "semi", controller="pid").gains for name in ("double", "double-b0", "double-b20", "double-ff-b5")]
     assert len(calls) == 1 and all(g == gains[0] for g in gains)
     assert gains[0] == design(drive_plant("double-b20"), "semi")["gains"]
