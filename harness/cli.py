@@ -231,6 +231,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--controller", choices=list(CONTROLLERS), default=None,
                        help="industrial: the CNC servo at its 125 us clock (default, both loops); pid or "
                             "cascade: release 0.2's 1 kHz baselines")
+        p.add_argument("--torque-limit", type=positive, default=20.0,
+                       help="peak torque [N.m] of each motor (industrial) or of the total demand (baselines)")
 
     b = command("build", "build DoubleWormDrive.fmu, PositionController.fmu and RotaryTableLoop.ssp from the "
                          "installed package: the pythonfmu ones in OUT, the native C ones in OUT/native "
@@ -259,7 +261,7 @@ def build_parser() -> argparse.ArgumentParser:
     drive_args(rev)
     rev.add_argument("--kind", choices=["sine", "triangle"], default="sine", help="reference shape")
     rev.add_argument("--amplitude", type=positive, default=0.5, help="amplitude [deg]")
-    rev.add_argument("--cycles", type=at_least(1), default=3, help="number of cycles")
+    rev.add_argument("--cycles", type=at_least(2), default=3, help="number of cycles (the first fades in from rest)")
     rev.add_argument("--band", type=positive, default=1.0,
                      help="error band [arcsec] that ends a reversal's window (else the next reversal ends it)")
 

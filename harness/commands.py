@@ -127,7 +127,8 @@ def closed_loop(args, name: str, run):
     new = _missing_root(args.out if args.out is not None else Path("results") / name)
     out = out_dir(args, name)  # first: an unwritable folder fails before the seconds of gain design
     try:
-        config = make_config(args.drive, args.loop, controller=controller)
+        config = make_config(args.drive, args.loop, controller=controller,
+                             torque_limit=getattr(args, "torque_limit", 20.0))
     except BaseException:
         _remove_new_dirs(out, new)  # a refused configuration leaves no empty folder
         raise

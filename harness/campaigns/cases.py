@@ -21,11 +21,11 @@ EXPERIMENTS = ("step", "reversal", "lost-motion", "iso230", "rest", "tuning")
 #: Default options per experiment (angles in degrees, times in s).
 DEFAULT_OPTIONS = {
     "step": {"amplitude_deg": 0.01, "duration": 0.4},
-    "reversal": {"kind": "sine", "amplitude_deg": 0.5, "frequency": 0.5, "cycles": 1},
+    "reversal": {"kind": "sine", "amplitude_deg": 0.5, "frequency": 0.5, "cycles": 2},
     "lost-motion": {"positions_deg": [30.0], "repeats": 1},
     "iso230": {"n_targets": 9, "runs": 5},
     "rest": {"target_deg": 0.0573, "settle": 0.6, "observe": 0.6},
-    "tuning": {"step_amplitude_deg": 0.01, "n_targets": 3, "runs": 2, "sine_cycles": 1},
+    "tuning": {"step_amplitude_deg": 0.01, "n_targets": 3, "runs": 2, "sine_cycles": 2},
 }
 #: Allowed values of the string options.
 OPTION_CHOICES = {"kind": ("sine", "triangle")}

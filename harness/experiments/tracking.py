@@ -28,6 +28,8 @@ def reversal(master, config: LoopConfig, kind: str = "sine", amplitude: float = 
     ``windows_s`` reports the window used after each reversal and ``window_s``
     the longest of them.
     """
+    if cycles < 2:
+        raise ValueError(f"a reversal run needs at least 2 cycles (the first fades in from rest), not {cycles!r}")
     if kind == "sine":
         ref = sine_reference(amplitude, frequency, ramp=1.0 / frequency)  # from rest, over the first period
         stop = cycles / frequency

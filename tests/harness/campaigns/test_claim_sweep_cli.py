@@ -13,6 +13,7 @@ TOML = '''
 [base]
 drive = "single-b0"
 loop = "semi"
+controller = "pid"
 experiment = "step"
 [base.options]
 duration = 0.15

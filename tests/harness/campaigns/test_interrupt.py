@@ -16,6 +16,7 @@ CASES = '''
 [base]
 drive = "single-b0"
 loop = "semi"
+controller = "pid"
 experiment = "step"
 [base.options]
 duration = 1.0

@@ -9,7 +9,7 @@ from harness.campaigns.runner import run_case, run_sweep
 from harness.campaigns.tables import read_rows, same_table
 
 #: Cheap cases: a 0.15 s position step of the conventional drive without backlash, semi-closed PID.
-FAST = {"drive": "single-b0", "loop": "semi", "experiment": "step", "options": {"duration": 0.15}}
+FAST = {"drive": "single-b0", "loop": "semi", "controller": "pid", "experiment": "step", "options": {"duration": 0.15}}
 
 
 def _cases():
@@ -37,6 +37,7 @@ def test_grid_and_toml_give_the_same_cases(tmp_path):
 [base]
 drive = "single-b0"
 loop = "semi"
+controller = "pid"
 experiment = "step"
 [base.options]
 duration = 0.15

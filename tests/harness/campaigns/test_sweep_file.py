@@ -8,6 +8,7 @@ BASE = '''
 [base]
 drive = "single-b0"
 loop = "semi"
+controller = "pid"
 experiment = "step"
 [base.options]
 duration = 0.15
@@ -47,12 +48,13 @@ def test_a_sweep_file_whose_third_case_is_bad_runs_no_case_and_writes_nothing(pl
     ('options = {duration = "long"}', "options.duration", "expected a finite number"),
     ('experiment = "reversal"\noptions = {kind = "square"}', "options.kind", "expected 'sine' or 'triangle'"),
     ('gains = {kq = 1.0}', "gains.kq", "unknown gain 'kq' for the pid controller"),
-    ('loop = "full"\ngains = {kp = 1.0}', "gains.kp", "unknown gain 'kp' for the cascade controller"),
+    ('controller = "cascade"\ngains = {kp = 1.0}', "gains.kp", "unknown gain 'kp' for the cascade controller"),
+    ('controller = "industrial"\ngains = {kp = 1.0}', "gains.kp", "unknown gain 'kp' for the industrial controller"),
     ('gains = {kp = "high"}', "gains.kp", "expected a finite number"),
     ('gains = {kp = 200.0}', "case", "duplicate of case 1"),
 ])
 def test_each_bad_key_is_named_with_its_case(tmp_path, entry, key, match):
-    path = _file(tmp_path, f'[[case]]\ngains = {{kp = 200.0}}\n[[case]]\n{entry}\n', base='[base]\ndrive = "single-b0"\n')
+    path = _file(tmp_path, f'[[case]]\ngains = {{kp = 200.0}}\n[[case]]\n{entry}\n', base='[base]\ndrive = "single-b0"\ncontroller = "pid"\n')
     with pytest.raises(ValueError) as err:
         load_cases(path, validate=True)
     text = str(err.value)

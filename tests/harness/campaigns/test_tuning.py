@@ -55,7 +55,7 @@ def test_backlash_sustains_a_limit_cycle_where_the_linear_model_is_stable(plant_
 
 @pytest.mark.slow
 def test_grid_and_optimizer_refinement_score_by_the_documented_cost(plant_fmu):
-    opts = {"n_targets": 1, "runs": 2, "sine_cycles": 1}
+    opts = {"n_targets": 1, "runs": 2, "sine_cycles": 2}
     g = refine_grid("single-b0", "semi", plant_fmu, [1.0, 1.5], [1.0], LocalBackend(1), options=opts)
     assert g["runs"] == 2 and len(g["table"]) == 2
     for _, row in g["table"].iterrows():

@@ -99,7 +99,7 @@ def test_cli_bad_experiment_arguments_exit_2(plant_fmu, argv, capsys):
 def test_cli_reversal_reports_spike_delay_and_rms(plant_fmu, tmp_path):
     import json
     out = tmp_path / "rev"
-    assert main(["reversal", "--fmu", str(plant_fmu), "--drive", "single-b20", "--cycles", "1",
+    assert main(["reversal", "--fmu", str(plant_fmu), "--drive", "single-b20", "--cycles", "2",
                  "--out", str(out)]) == 0
     payload = json.loads((out / "reversal.json").read_text())
     assert len(payload["spikes_arcsec"]) == 2 and len(payload["time_s"]) == len(payload["table_angle_arcsec"])

@@ -5,10 +5,10 @@ import math
 from harness.cosim.master import Master
 from harness.experiments.matrix import MatrixScope, compare, format_matrix, measure_cell
 from harness.experiments.positioning import lost_motion
-from harness.servo.defaults import CONTROL_STEP, DEFAULT_CONTROLLER
+from harness.servo.defaults import DEFAULT_CONTROLLER, SERVO_CLOCK
 from harness.servo.drives import make_config
 
-TINY = MatrixScope(positions=(math.radians(10.0),), repeats=1, sine_cycles=1, iso_targets=None)
+TINY = MatrixScope(positions=(math.radians(10.0),), repeats=1, sine_cycles=2, iso_targets=None)
 
 
 def test_a_failing_cell_is_a_row_and_the_others_still_run(plant_fmu):
@@ -28,11 +28,11 @@ def test_a_cell_equals_the_experiments_run_by_hand(plant_fmu):
     """measure_cell is the experiments under the matrix servo, nothing else (deterministic plant)."""
     with Master(plant_fmu) as master:
         row = measure_cell(master, "single-b5", "full", TINY)
-    controller, step = DEFAULT_CONTROLLER["full"], CONTROL_STEP
+    controller = DEFAULT_CONTROLLER["full"]
     with Master(plant_fmu) as master:
-        by_hand, _ = lost_motion(master, make_config("single-b5", "full", step=step, controller=controller),
+        by_hand, _ = lost_motion(master, make_config("single-b5", "full", controller=controller),
                                  list(TINY.positions), repeats=1)
-    assert row["status"] == "ok" and row["controller"] == "cascade"
+    assert row["status"] == "ok" and row["controller"] == "industrial" and row["step_s"] == SERVO_CLOCK
     assert row["lost_motion_arcsec"] == by_hand["lost_motion_arcsec"]
 
 

@@ -47,8 +47,8 @@ def test_direction_split_does_not_move_the_self_locking_drive(master):
 
 
 def test_friction_feed_forward_reduces_the_reversal_spike(master):
-    plain = reversal(master, make_config("double", "semi", controller="pid"), "sine", cycles=1)[0]
-    ff = reversal(master, make_config("double-ff", "semi", controller="pid"), "sine", cycles=1)[0]
+    plain = reversal(master, make_config("double", "semi", controller="pid"), "sine", cycles=2)[0]
+    ff = reversal(master, make_config("double-ff", "semi", controller="pid"), "sine", cycles=2)[0]
     assert ff["reversal_spike_arcsec"] < 0.5 * plain["reversal_spike_arcsec"]
     assert ff["reversal_rms_arcsec"] < 0.5 * plain["reversal_rms_arcsec"]
 

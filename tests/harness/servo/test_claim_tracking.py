@@ -10,6 +10,7 @@ import pytest
 
 from harness.cosim.master import Master
 from harness.servo.defaults import LOOPS, default_controller
+from harness.experiments.matrix import cells_of
 from harness.servo.drives import DRIVES, make_config
 from harness.servo.loop import run_loop
 from harness.servo.references import move_profile
@@ -24,10 +25,12 @@ def master(plant_fmu):
         yield m
 
 
+#: Every (drive, loop) the default servo runs (the -bc drives are semi-closed only).
+CELLS = [(d, lp) for d, lp, _ in cells_of(list(DRIVES), list(LOOPS), ["industrial"])]
+
 @pytest.mark.slow
 @pytest.mark.parametrize("preset", ["iso6336", "custom"])
-@pytest.mark.parametrize("drive", list(DRIVES))
-@pytest.mark.parametrize("loop", list(LOOPS))
+@pytest.mark.parametrize("drive, loop", CELLS)
 def test_standard_move_is_tracked(master, preset, drive, loop):
     config = make_config(drive, loop, overrides={"preset": preset}, controller=default_controller(loop))
     ref = move_profile(0.0, TARGET, 0.0, 1.5, 6.0)
@@ -38,8 +41,7 @@ def test_standard_move_is_tracked(master, preset, drive, loop):
     assert abs(lag).max() < 0.1
 
 
-@pytest.mark.parametrize("drive", list(DRIVES))
-@pytest.mark.parametrize("loop", list(LOOPS))
+@pytest.mark.parametrize("drive, loop", CELLS)
 def test_the_paper_preset_refuses_with_its_reason(drive, loop):
     with pytest.raises(ValueError) as info:
         make_config(drive, loop, overrides={"preset": "paper"}, controller=default_controller(loop))

@@ -32,7 +32,7 @@ def test_an_explicit_assembly_force_is_kept():
 
 def test_the_0_2_name_ebias_is_the_gapless_bias_drive():
     assert drive_plant("ebias") == drive_plant("ebias-b0")
-    assert make_config("ebias", "semi", controller="pid").law == make_config("ebias-b0", "semi").law
+    assert make_config("ebias", "semi", controller="pid").law == make_config("ebias-b0", "semi", controller="pid").law
 
 
 def test_gap_variants_share_one_design_which_equals_a_fresh_one(monkeypatch):
