@@ -4,15 +4,20 @@ The kernel is a line-for-line C translation of :mod:`.friction`,
 :mod:`.elements`, :mod:`.equations` and :mod:`.integrator` and gives the
 same results bit for bit (tests/double_worm_drive/test_claim_kernel_equality.py).
 
-* :func:`build_kernel` generates the headers (:mod:`.kernel.generate`) into
-  a build directory, copies the C sources there and compiles a shared
-  library with the system C compiler;
+* :func:`build_kernel` (build time, in :mod:`.kernel.toolchain`) generates
+  the headers into a build directory, copies the C sources there and
+  compiles a shared library with the system C compiler;
 * :func:`load_kernel` loads it as a :class:`KernelLibrary`, which checks that
   the library was built from this :class:`~.constants.DriveConstants`;
 * :class:`CompiledStepper` steps one configuration with the interface and
   exceptions of :func:`.integrator.advance`, :func:`.equations.outputs` and
   :func:`.equations.energy`.
 
+This module is what an FMU runs: it imports no build-time code.  The
+generator (:mod:`.kernel.generate`) and the compiler driver
+(:mod:`.kernel.toolchain`, which holds :func:`build_kernel`,
+:func:`compile_library`, :data:`KERNEL_CFLAGS` and :class:`KernelBuildError`)
+are imported only when one of those names is used, which no FMU does.
 Standard library only (ctypes).
 """
 from __future__ import annotations
@@ -20,17 +25,13 @@ from __future__ import annotations
 import ctypes
 import errno
 import os
-import shlex
-import shutil
-import subprocess
 import sys
-import sysconfig
 from pathlib import Path
 
 from . import integrator
 from .constants import DriveConstants
 from .integrator import DivergenceError
-from .kernel import generate
+from .kernel import interface
 from .signals import OUTPUTS
 
 __all__ = ["KERNEL_CFLAGS", "KernelBuildError", "KernelLoadError", "KernelLibrary", "CompiledStepper",
@@ -39,11 +40,6 @@ __all__ = ["KERNEL_CFLAGS", "KernelBuildError", "KernelLoadError", "KernelLibrar
 #: Directory of the C sources (drive_kernel.c, drive_kernel.h).
 KERNEL_DIR = Path(__file__).resolve().parent / "kernel"
 KERNEL_SOURCES = ("drive_kernel.c", "drive_kernel.h")
-#: Flags the kernel is built with.  No contraction into fused multiply-adds and
-#: no fast-math: either would change results against the Python model.  No semantic
-#: interposition: the exported element functions may be inlined into each other.
-KERNEL_CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-fast-math",
-                 "-fno-semantic-interposition")
 
 # drive_status of drive_kernel.h
 _DOMAIN_ERROR, _OVERFLOW = 1, 2
@@ -51,13 +47,9 @@ _DOMAIN_ERROR, _OVERFLOW = 1, 2
 _UNBALANCED = 4
 
 #: Names of the kernel's outputs array: signals.OUTPUTS, then the diagnostics equations.outputs adds.
-VALUE_NAMES = tuple(s.name for s in OUTPUTS) + generate.DIAGNOSTICS
+VALUE_NAMES = tuple(s.name for s in OUTPUTS) + interface.DIAGNOSTICS
 _INTEGER_OUTPUTS = frozenset(s.name for s in OUTPUTS if s.kind == "Integer")
 _C_TYPES = {"int": ctypes.c_int, "double": ctypes.c_double}
-
-
-class KernelBuildError(RuntimeError):
-    """The C kernel could not be compiled (no compiler, or the compiler failed)."""
 
 
 class KernelLoadError(OSError):
@@ -67,7 +59,7 @@ class KernelLoadError(OSError):
 def _constants_structure() -> type:
     """ctypes mirror of the generated ``drive_constants`` struct, from the same field list."""
     fields = [(name, _C_TYPES[ctype] * n if n else _C_TYPES[ctype])
-              for _, ctype, name, n in generate.constants_fields()]
+              for _, ctype, name, n in interface.constants_fields()]
     return type("DriveConstantsStruct", (ctypes.Structure,), {"_fields_": fields})
 
 
@@ -75,7 +67,7 @@ def _constants_structure() -> type:
 DriveConstantsStruct = _constants_structure()
 
 
-# --- build ----------------------------------------------------------------------
+# --- library names ------------------------------------------------------------------
 def shared_library_name(stem: str) -> str:
     """File name of the shared library ``stem`` on this platform (``stem.dll``, ``libstem.dylib``, ``libstem.so``)."""
     if sys.platform.startswith("win"):
@@ -90,52 +82,16 @@ def library_filename() -> str:
     return shared_library_name("drive_kernel")
 
 
-def _compiler() -> list[str]:
-    """Command of the C compiler: the ``CC`` environment variable if set, else Python's configured CC, cc or gcc."""
-    if os.environ.get("CC"):
-        cmd = shlex.split(os.environ["CC"])
-        if not shutil.which(cmd[0]):
-            raise KernelBuildError(f"the C compiler CC={os.environ['CC']!r} is not found")
-        return cmd
-    candidates = []
-    cc = sysconfig.get_config_var("CC")
-    if cc:
-        candidates.append(shlex.split(cc))
-    candidates += [["cc"], ["gcc"]]
-    for cmd in candidates:
-        if cmd and shutil.which(cmd[0]):
-            return cmd
-    raise KernelBuildError("no C compiler found (tried Python's CC, cc and gcc)")
+#: Build-time names kept importable from here; :func:`__getattr__` loads them from .kernel.toolchain on use.
+_BUILD_TIME = ("KERNEL_CFLAGS", "KernelBuildError", "build_kernel", "compile_library")
 
 
-def build_kernel(out_dir: Path) -> Path:
-    """Generate the headers into ``out_dir``, copy the C sources there and compile the kernel.
+def __getattr__(name: str):
+    if name in _BUILD_TIME:
+        from .kernel import toolchain
 
-    Returns the path of the shared library.  Raises :class:`KernelBuildError`
-    with the compiler's message when it cannot be built.
-    """
-    out_dir = Path(out_dir).resolve()
-    out_dir.mkdir(parents=True, exist_ok=True)
-    generate.write_headers(out_dir)
-    for name in KERNEL_SOURCES:
-        shutil.copyfile(KERNEL_DIR / name, out_dir / name)
-    return compile_library(out_dir / library_filename(), [out_dir / "drive_kernel.c"], "the drive kernel")
-
-
-def compile_library(library: Path, sources, what: str) -> Path:
-    """Compile C ``sources`` into the shared ``library`` with :data:`KERNEL_CFLAGS`, in its folder.
-
-    Raises :class:`KernelBuildError` with the compiler's message (``what`` names the build).
-    """
-    cmd = [*_compiler(), *KERNEL_CFLAGS, "-o", str(library), *map(str, sources), "-lm"]
-    try:
-        run = subprocess.run(cmd, cwd=Path(library).parent, capture_output=True, text=True)
-    except OSError as exc:
-        raise KernelBuildError(f"cannot run the C compiler {cmd[0]!r}: {exc}") from exc
-    if run.returncode != 0:
-        raise KernelBuildError(f"compiling {what} failed ({' '.join(cmd)}):\n"
-                               f"{run.stderr.strip() or run.stdout.strip()}")
-    return library
+        return getattr(toolchain, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 # --- load ------------------------------------------------------------------------
@@ -169,18 +125,18 @@ class KernelLibrary:
                 raise KernelLoadError(f"{self.path} is not the drive kernel: it has no function {name}") from None
             fn.argtypes, fn.restype = argtypes, restype
         built = cdll.drive_constants_signature().decode("ascii")
-        if built != generate.constants_signature() or cdll.drive_constants_size() != ctypes.sizeof(DriveConstantsStruct):
+        if built != interface.constants_signature() or cdll.drive_constants_size() != ctypes.sizeof(DriveConstantsStruct):
             raise KernelLoadError(f"{self.path} was built from a different DriveConstants than this package's "
                                   "constants.py; rebuild it with build_kernel()")
 
     def constants(self, k: DriveConstants) -> DriveConstantsStruct:
         """The ``drive_constants`` struct of ``k``, filled field by field in the generated order."""
         s = DriveConstantsStruct()
-        for field, ctype, name, n in generate.constants_fields():
+        for field, ctype, name, n in interface.constants_fields():
             value = getattr(k, field)
             if field == "ste_harmonics":
-                if len(value) > generate.STE_MAX:
-                    raise ValueError(f"{len(value)} STE harmonics; the kernel holds at most {generate.STE_MAX}")
+                if len(value) > interface.STE_MAX:
+                    raise ValueError(f"{len(value)} STE harmonics; the kernel holds at most {interface.STE_MAX}")
                 column = {"n_ste": None, "ste_order": 0, "ste_amplitude": 1, "ste_phase": 2}[name]
                 if column is None:
                     s.n_ste = len(value)
@@ -248,8 +204,8 @@ class CompiledStepper:
         self._k_ref = ctypes.byref(self._k)
         self.n_states = k.layout.n_states
         self.n_slips = 1 + k.n_chains
-        self._x = (ctypes.c_double * generate.MAX_STATES)()
-        self._slip = (ctypes.c_double * generate.MAX_SLIPS)()
+        self._x = (ctypes.c_double * interface.MAX_STATES)()
+        self._slip = (ctypes.c_double * interface.MAX_SLIPS)()
         self._inputs = (ctypes.c_double * 3)()
         self._y = (ctypes.c_double * len(VALUE_NAMES))()
         absent = _absent_outputs(k)

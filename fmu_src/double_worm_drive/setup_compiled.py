@@ -24,9 +24,9 @@ import ctypes
 import shutil
 from pathlib import Path
 
-from .compiled import KERNEL_DIR, KERNEL_SOURCES, DriveConstantsStruct, KernelLoadError, \
-    compile_library, shared_library_name
+from .compiled import KERNEL_DIR, KERNEL_SOURCES, DriveConstantsStruct, KernelLoadError, shared_library_name
 from .kernel import generate, generate_setup
+from .kernel.toolchain import compile_library
 
 __all__ = ["SETUP_SOURCES", "CompiledSetup", "build_setup", "setup_library_filename"]
 

@@ -199,11 +199,20 @@ def _documentation_folder(target: Path) -> Path:
     return target
 
 
+#: Build-time files of the physics package, which no FMU ships: the header generators, the compiler
+#: driver and the native setup's test binding and sources.  The FMU runs only what it ships, so it
+#: cannot import them (tests/harness/cosim/test_claim_self_contained.py).
+BUILD_TIME_FILES = (Path("kernel/generate.py"), Path("kernel/generate_setup.py"), Path("kernel/toolchain.py"),
+                    Path("setup_compiled.py"), Path("kernel/drive_setup.c"), Path("kernel/drive_setup.h"))
+
+
 def _shipped_files(package: Path) -> list[Path]:
-    """The physics package's files that go into an FMU (relative paths): its modules, no slaves or caches."""
-    return sorted(p.relative_to(package) for p in package.rglob("*")
-                  if p.is_file() and "__pycache__" not in p.parts and p.parts[len(package.parts)] not in ("slaves", "native")
-                  and p.suffix in (".py", ".c", ".h"))
+    """The physics package's files that go into an FMU (relative paths): its run-time modules and the kernel's C."""
+    return sorted(rel for rel in (p.relative_to(package) for p in package.rglob("*")
+                                  if p.is_file() and "__pycache__" not in p.parts
+                                  and p.parts[len(package.parts)] not in ("slaves", "native")
+                                  and p.suffix in (".py", ".c", ".h"))
+                  if rel not in BUILD_TIME_FILES)
 
 
 def shipped_names(package: Path, slave: Path) -> tuple[str, str]:
@@ -223,7 +232,7 @@ def _compile_kernel(target: Path) -> Path | None:
     from.  Without a C compiler the FMU still works: ``solver.kernel = 'auto'``
     then steps with the Python kernel and logs why.
     """
-    from double_worm_drive.compiled import KernelBuildError, build_kernel
+    from double_worm_drive.kernel.toolchain import KernelBuildError, build_kernel
 
     try:
         return build_kernel(target)

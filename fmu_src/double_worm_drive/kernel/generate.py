@@ -13,9 +13,10 @@ match the Python model exactly, so neither is written by hand:
   :data:`~double_worm_drive.parameters.PARAMETERS` as a static const array
   (for a native FMU).
 
-:func:`constants_fields` is the one description of the struct: the header
-is written from it here, and :mod:`double_worm_drive.compiled` builds its
-ctypes ``Structure`` from it.  The headers are generated at build time into
+:func:`~.interface.constants_fields` (:mod:`.interface`, the run-time part
+that the FMU ships) is the one description of the struct: the header is
+written from it here, and :mod:`double_worm_drive.compiled` builds its ctypes
+``Structure`` from it.  This module is build-time code: no FMU imports it.  The headers are generated at build time into
 the build directory and never committed.  Standard library only.
 
 Usage: ``python -m double_worm_drive.kernel.generate OUT_DIR``.
@@ -25,64 +26,17 @@ from __future__ import annotations
 import inspect
 import re
 import sys
-from dataclasses import fields
 from pathlib import Path
 
-from double_worm_drive import constants, integrator, parameters, signals
-from double_worm_drive.constants import DriveConstants
-from double_worm_drive.layout import StateLayout
+from .. import constants, integrator, parameters, signals
+from .interface import (DIAGNOSTICS, MAX_COORDS, MAX_SLIPS, MAX_STATES, STE_MAX, TUPLE_FIELDS as _TUPLE_FIELDS,
+                        constants_fields, constants_signature)
 
-#: Largest number of STE harmonics: the presets give three amplitudes (mesh.ste1..3).
-STE_MAX = 3
-#: Largest number of coordinates: two compliant chains (the double drive).
-MAX_COORDS = StateLayout(2, False).n_coords
-#: Largest state vector and slip vector (table, worm A, worm B).
-MAX_STATES = 2 * MAX_COORDS
-MAX_SLIPS = 1 + 2
-
-#: Named quantities that equations.outputs returns besides signals.OUTPUTS (the
-#: ``out`` entries of equations.derivatives); the kernel's outputs array holds
-#: them after the outputs, in this order.
-DIAGNOSTICS = tuple(f"{name}{m}.{key}" for m in "AB" for name, key in
-                    (("worm", "deflection"), ("mesh", "stiffness"), ("mesh", "phase"), ("mesh", "elasticDeflection")))
-
-#: C type of each scalar annotation of DriveConstants (the annotations are strings).
-_SCALAR_TYPES = {"bool": "int", "int": "int", "float": "double"}
-
-#: The tuple fields and the struct members that hold them: (C type, member name, array length or None, note).
-_TUPLE_FIELDS = {
-    "ste_harmonics": (("int", "n_ste", None, "ste_harmonics: number of non-zero STE harmonics"),
-                      ("double", "ste_order", STE_MAX, "ste_harmonics[i][0]: order n (an integer) [1]"),
-                      ("double", "ste_amplitude", STE_MAX, "ste_harmonics[i][1]: amplitude [m]"),
-                      ("double", "ste_phase", STE_MAX, "ste_harmonics[i][2]: phase [rad]")),
-    "masses": (("double", "masses", MAX_COORDS, None),),
-}
+__all__ = ["STE_MAX", "MAX_COORDS", "MAX_STATES", "MAX_SLIPS", "DIAGNOSTICS", "constants_fields",
+           "constants_signature", "macro_name", "constants_header", "parameters_header", "write_headers"]
 
 _SOURCES = ("{constants.py (DriveConstants), layout.py, integrator.py (DIVERGENCE_BOUND, PASSIVITY_*),\n"
             "   signals.py (OUTPUTS), parameters.py (PARAMETERS)}")
-
-
-def constants_fields() -> list[tuple[str, str, str, int | None]]:
-    """Members of the C ``drive_constants`` struct, in order: (dataclass field, C type, member, length).
-
-    ``length`` is None for a scalar.  A field whose annotation has no C
-    mapping raises ``TypeError``, so a new kind of field cannot be dropped
-    silently from the kernel.
-    """
-    members = []
-    for f in fields(DriveConstants):
-        if f.name in _TUPLE_FIELDS:
-            members += [(f.name, ctype, name, n) for ctype, name, n, _ in _TUPLE_FIELDS[f.name]]
-        elif f.type in _SCALAR_TYPES:
-            members.append((f.name, _SCALAR_TYPES[f.type], f.name, None))
-        else:
-            raise TypeError(f"DriveConstants.{f.name}: annotation {f.type!r} has no C type in generate.py")
-    return members
-
-
-def constants_signature() -> str:
-    """One-line description of the struct layout; the compiled kernel reports it so a stale build is refused."""
-    return " ".join(f"{ctype} {name}" + (f"[{n}]" if n else "") for _, ctype, name, n in constants_fields())
 
 
 def _field_comments() -> dict[str, str]:

@@ -32,8 +32,8 @@ import re
 import sys
 from pathlib import Path
 
-from double_worm_drive import parameters, signals
-from double_worm_drive.kernel.generate import _c_comment, _c_string, _unique_macros
+from .. import parameters, signals
+from .generate import _c_comment, _c_string, _unique_macros
 
 #: Bytes of a string value, NUL included (the native FMU plumbing's FS_STRING_MAX).
 STRING_MAX = 256
