@@ -15,13 +15,19 @@ from xml.sax.saxutils import quoteattr
 from harness.servo.laws import DirectionSplit, ElectricalBias, SingleMotor, SynchronizedPair
 from harness.servo.loop import LoopConfig
 
+#: Component names in the SSD (interfaces: SSP users address variables as ``component.variable``).
+PLANT_COMPONENT = "plant"
+CONTROLLER_COMPONENT = "positionController"
+#: XML namespace of OMSimulator's annotation content.
+OMS_NAMESPACE = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"
+
 #: Controller output -> plant input, and plant output -> controller input.
 CONNECTIONS = (
-    ("controller", "motorA.torque", "plant", "motorA.torque"),
-    ("controller", "motorB.torque", "plant", "motorB.torque"),
-    ("plant", "motorA.angle", "controller", "motorA.angle"),
-    ("plant", "motorB.angle", "controller", "motorB.angle"),
-    ("plant", "table.angle", "controller", "table.angle"),
+    (CONTROLLER_COMPONENT, "motorA.torque", PLANT_COMPONENT, "motorA.torque"),
+    (CONTROLLER_COMPONENT, "motorB.torque", PLANT_COMPONENT, "motorB.torque"),
+    (PLANT_COMPONENT, "motorA.angle", CONTROLLER_COMPONENT, "motorA.angle"),
+    (PLANT_COMPONENT, "motorB.angle", CONTROLLER_COMPONENT, "motorB.angle"),
+    (PLANT_COMPONENT, "table.angle", CONTROLLER_COMPONENT, "table.angle"),
 )
 
 
@@ -71,7 +77,12 @@ def _value(v) -> str:
 
 def system_structure(plant_params: dict, controller_params: dict, stop_time: float,
                      name: str = "RotaryTableLoop") -> str:
-    """SSD XML (SSP 1.0) of the closed loop with one parameter set named ``initialValues``."""
+    """SSD XML (SSP 1.0) of the closed loop with one parameter set named ``initialValues``.
+
+    The system's ``org.openmodelica`` annotation asks OMSimulator for its fixed-step master
+    (``oms-ma``) at the controller's sample time, the step the controller requires.
+    """
+    step = float(controller_params["controller.sampleTime"])
     def component(inst, fmu, connectors, params):
         conns = "".join(f'\n          <ssd:Connector name={quoteattr(c)} kind={quoteattr(k)}><ssc:Real/></ssd:Connector>'
                         for c, k in connectors)
@@ -93,22 +104,32 @@ def system_structure(plant_params: dict, controller_params: dict, stop_time: flo
         </ssd:ParameterBindings>
       </ssd:Component>'''
 
-    plant_conns = [(c[3], "input") for c in CONNECTIONS if c[2] == "plant"] + \
-                  [(c[1], "output") for c in CONNECTIONS if c[0] == "plant"]
-    ctrl_conns = [(c[3], "input") for c in CONNECTIONS if c[2] == "controller"] + \
-                 [(c[1], "output") for c in CONNECTIONS if c[0] == "controller"]
+    def connectors(inst):
+        return [(c[3], "input") for c in CONNECTIONS if c[2] == inst] + \
+               [(c[1], "output") for c in CONNECTIONS if c[0] == inst]
     connections = "".join(
         f'\n      <ssd:Connection startElement="{a}" startConnector="{b}" endElement="{c}" endConnector="{d}"/>'
         for a, b, c, d in CONNECTIONS)
     return f'''<?xml version="1.0" encoding="UTF-8"?>
 <ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
     xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
-    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="{name}">
+    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+    xmlns:oms="{OMS_NAMESPACE}" version="1.0" name="{name}">
   <ssd:System name="{name}">
-    <ssd:Elements>{component("plant", "DoubleWormDrive.fmu", plant_conns, plant_params)}{component("controller", "PositionController.fmu", ctrl_conns, controller_params)}
+    <ssd:Elements>{component(PLANT_COMPONENT, "DoubleWormDrive.fmu", connectors(PLANT_COMPONENT), plant_params)}{
+        component(CONTROLLER_COMPONENT, "PositionController.fmu", connectors(CONTROLLER_COMPONENT), controller_params)}
     </ssd:Elements>
     <ssd:Connections>{connections}
     </ssd:Connections>
+    <ssd:Annotations>
+      <ssc:Annotation type="org.openmodelica">
+        <oms:Annotations>
+          <oms:SimulationInformation>
+            <oms:FixedStepMaster description="oms-ma" stepSize={quoteattr(repr(step))}/>
+          </oms:SimulationInformation>
+        </oms:Annotations>
+      </ssc:Annotation>
+    </ssd:Annotations>
   </ssd:System>
   <ssd:DefaultExperiment startTime="0" stopTime="{stop_time!r}"/>
 </ssd:SystemStructureDescription>

@@ -38,8 +38,8 @@ def harness_delayed(plant_fmu):
 
 @pytest.fixture(scope="module")
 def libcosim_loop(loop_ssp):
-    return run_ssp_libcosim(loop_ssp, STEP, STOP, [("plant", "table.angle"), ("controller", "motorA.torque"),
-                                                   ("controller", "motorB.torque")])
+    return run_ssp_libcosim(loop_ssp, STEP, STOP, [("plant", "table.angle"), ("positionController", "motorA.torque"),
+                                                   ("positionController", "motorB.torque")])
 
 
 def test_controller_fmu_validates(controller_fmu):
@@ -53,14 +53,14 @@ def test_ssp_loop_in_libcosim_equals_the_harness_loop(harness_delayed, libcosim_
     assert swing > math.radians(0.5)  # the table did follow the sine through its reversal
     assert np.max(np.abs(table - expected)) < 1e-9 * swing
     # the torques the controller published at t_k are those the harness applies over [t_k, t_k+1)
-    np.testing.assert_allclose(libcosim_loop[("controller", "motorA.torque")],
+    np.testing.assert_allclose(libcosim_loop[("positionController", "motorA.torque")],
                                harness_delayed["motorA.torque"][1:], rtol=1e-9, atol=1e-9)
 
 
 def test_ssp_loop_in_ecos_equals_libcosim_to_six_decimals(loop_ssp, libcosim_loop):
     stop = 0.3  # ecos runs the same loop; a shorter run keeps the suite fast
     n = int(round(stop / STEP))
-    outputs = [("plant", "table.angle"), ("controller", "motorA.torque")]
+    outputs = [("plant", "table.angle"), ("positionController", "motorA.torque")]
     ecos = run_ssp_ecos(loop_ssp, STEP, stop, outputs)
     for key in outputs:
         ref = libcosim_loop[key][:n]

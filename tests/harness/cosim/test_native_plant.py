@@ -1014,7 +1014,7 @@ def test_ecos_cli_without_preload_equals_fmpy_to_its_six_decimals(native_fmu, fm
         assert np.all(np.abs(other[name] - fmpy_reference[name]) <= bound), name
 
 
-LOOP_OUTPUTS = [("plant", "table.angle"), ("controller", "motorA.torque"), ("controller", "motorB.torque")]
+LOOP_OUTPUTS = [("plant", "table.angle"), ("positionController", "motorA.torque"), ("positionController", "motorB.torque")]
 
 
 @pytest.fixture(scope="module")
@@ -1047,7 +1047,7 @@ def test_native_ssp_in_libcosim_equals_the_harness_loop(native_fmu, native_loop)
     swing = np.ptp(expected["table.angle"][1:])
     assert swing > math.radians(0.5)
     assert np.max(np.abs(table - expected["table.angle"][1:])) < 1e-9 * swing
-    np.testing.assert_allclose(native_loop[("controller", "motorA.torque")], expected["motorA.torque"][1:],
+    np.testing.assert_allclose(native_loop[("positionController", "motorA.torque")], expected["motorA.torque"][1:],
                                rtol=1e-9, atol=1e-9)
 
 
