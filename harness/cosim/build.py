@@ -43,6 +43,8 @@ import double_worm_drive
 from double_worm_drive.parameters import PARAMETERS
 from double_worm_drive.signals import CALCULATED, INPUTS, OUTPUTS
 
+from harness.cosim.dependencies import ALL_PARAMETERS, initial_dependencies, output_dependencies
+
 #: The installed physics package, the source of every FMU.
 PHYSICS_PACKAGE = Path(double_worm_drive.__file__).resolve().parent
 #: The FMU slave scripts, shipped with the package as data.
@@ -113,20 +115,25 @@ def _variable_meta() -> dict[str, dict]:
     return meta
 
 
-def patch_model_description(xml_bytes: bytes, meta: dict[str, dict], feedthrough: bool = True,
+def patch_model_description(xml_bytes: bytes, meta: dict[str, dict],
                             default_experiment: dict | None = None) -> bytes:
-    """Add units, ranges, InitialUnknowns and a DefaultExperiment to a pythonfmu modelDescription.
+    """Add units, ranges, InitialUnknowns, dependencies and a DefaultExperiment to a modelDescription.
 
-    ``feedthrough=False`` declares that no output depends on an input
-    (``dependencies=""`` on every output), true of a sampled controller that
-    publishes at the end of its step.
+    ``dependencies`` on every ``Outputs/Unknown`` and ``InitialUnknowns/Unknown``
+    come from the one table of :mod:`harness.cosim.dependencies`, by the
+    modelName (``DoubleWormDrive`` or ``PositionController``).
     """
     root = ET.fromstring(xml_bytes)
+    model = root.get("modelName")
     used_units = set()
     variables = root.find("ModelVariables")
     initial_unknowns = []
+    index_of, parameters = {}, []
     for index, sv in enumerate(variables.findall("ScalarVariable"), start=1):
         name = sv.get("name")
+        index_of[name] = index
+        if sv.get("causality") == "parameter":
+            parameters.append(index)
         info = meta.get(name, {})
         type_node = sv[0]
         if type_node.tag == "Real":
@@ -144,7 +151,7 @@ def patch_model_description(xml_bytes: bytes, meta: dict[str, dict], feedthrough
                     type_node.set(key, fmt(info[key]))
         causality = sv.get("causality")
         if causality == "calculatedParameter" or (causality == "output" and sv.get("initial") != "exact"):
-            initial_unknowns.append(index)
+            initial_unknowns.append((index, name, causality))
 
     unit_defs = ET.Element("UnitDefinitions")
     for unit in sorted(used_units):
@@ -162,15 +169,21 @@ def patch_model_description(xml_bytes: bytes, meta: dict[str, dict], feedthrough
         root.insert(list(root).index(root.find(anchor)) + 1, ET.Element("DefaultExperiment", default_experiment))
 
     structure = root.find("ModelStructure")
-    if not feedthrough:
-        for unknown in structure.find("Outputs"):
-            unknown.set("dependencies", "")
+    names = {index: name for name, index in index_of.items()}
+
+    def indices(deps) -> str:
+        found = parameters if deps == ALL_PARAMETERS else sorted(index_of[d] for d in deps)
+        return " ".join(map(str, found))
+
+    for unknown in structure.find("Outputs"):
+        unknown.set("dependencies", indices(output_dependencies(model, names[int(unknown.get("index"))])))
     for old in structure.findall("InitialUnknowns"):
         structure.remove(old)
     if initial_unknowns:
         node = ET.SubElement(structure, "InitialUnknowns")
-        for index in initial_unknowns:
-            ET.SubElement(node, "Unknown", index=str(index))
+        for index, name, causality in initial_unknowns:
+            ET.SubElement(node, "Unknown", index=str(index),
+                          dependencies=indices(initial_dependencies(model, name, causality)))
     return parseString(ET.tostring(root, encoding="UTF-8")).toprettyxml(encoding="UTF-8")
 
 
@@ -301,8 +314,7 @@ RUNTIME_INIT = (b'"""pythonfmu runtime shipped with this FMU (its build-time mod
                 b"from .variables import Boolean, Integer, Real, String\n")
 
 
-def _patched_copy(raw: Path, target: Path, meta: dict, feedthrough: bool = True,
-                  default_experiment: dict | None = None) -> Path:
+def _patched_copy(raw: Path, target: Path, meta: dict, default_experiment: dict | None = None) -> Path:
     """Copy the pythonfmu archive ``raw`` to ``target``: modelDescription patched, build-time files left out."""
     with zipfile.ZipFile(raw) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
         for item in src.infolist():
@@ -311,7 +323,7 @@ def _patched_copy(raw: Path, target: Path, meta: dict, feedthrough: bool = True,
                 continue
             data = src.read(item.filename)
             if item.filename == "modelDescription.xml":
-                data = patch_model_description(data, meta, feedthrough, default_experiment)
+                data = patch_model_description(data, meta, default_experiment)
             elif item.filename == "resources/pythonfmu/__init__.py":
                 data = RUNTIME_INIT
             dst.writestr(item.filename, data)
@@ -340,7 +352,7 @@ def build_controller(out_dir: Path, package: Path = PHYSICS_PACKAGE) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="pc_build_") as tmp:
         raw = _build_pythonfmu(Path(package) / "slaves" / "PositionController.py", Path(tmp), Path(package))
-        return _patched_copy(raw, out_dir / "PositionController.fmu", _controller_meta(), feedthrough=False)
+        return _patched_copy(raw, out_dir / "PositionController.fmu", _controller_meta())
 
 
 def loop_configuration():

@@ -324,7 +324,7 @@ def controller_model_description() -> str:
     out = ET.SubElement(structure, "Outputs")
     for index in outputs:
         ET.SubElement(out, "Unknown", index=str(index))
-    patched = patch_model_description(ET.tostring(root, encoding="UTF-8"), _controller_meta(), feedthrough=False)
+    patched = patch_model_description(ET.tostring(root, encoding="UTF-8"), _controller_meta())
     return patched.decode("utf-8")
 
 

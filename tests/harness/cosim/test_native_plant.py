@@ -778,8 +778,11 @@ def test_same_variables_as_the_pythonfmu_plant(native_fmu, plant_fmu):
     assert [(u.name, repr(u.baseUnit)) for u in a.unitDefinitions] == \
         [(u.name, repr(u.baseUnit)) for u in b.unitDefinitions]
     for kind in ("outputs", "initialUnknowns"):
-        assert [(u.variable.name, u.dependencies) for u in getattr(a, kind)] == \
-            [(u.variable.name, u.dependencies) for u in getattr(b, kind)], kind
+        def dependencies(md):
+            return [(u.variable.name, None if u.dependencies is None else [d.name for d in u.dependencies])
+                    for u in getattr(md, kind)]
+
+        assert dependencies(a) == dependencies(b), kind
 
 
 # --- tests: results ----------------------------------------------------------------------------------------
