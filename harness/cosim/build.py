@@ -315,7 +315,13 @@ RUNTIME_INIT = (b'"""pythonfmu runtime shipped with this FMU (its build-time mod
 
 
 def _patched_copy(raw: Path, target: Path, meta: dict, default_experiment: dict | None = None) -> Path:
-    """Copy the pythonfmu archive ``raw`` to ``target``: modelDescription patched, build-time files left out."""
+    """Copy the pythonfmu archive ``raw`` to ``target``: modelDescription patched, build-time files left out.
+
+    Refuses to overwrite a native FMU at ``target`` (each FMU has one place: dist/ and dist/native/).
+    """
+    from harness.cosim.native_build import refuse_other_kind
+
+    refuse_other_kind(target, "pythonfmu")
     with zipfile.ZipFile(raw) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
         for item in src.infolist():
             folder, _, name = item.filename.rpartition("/")

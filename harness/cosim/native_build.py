@@ -24,10 +24,16 @@ include path.  (It compiles without ``-ffp-contract=off`` and without
 ``-lm``; on x86-64 without ``-mfma`` GCC cannot contract, so the results
 stay bit-identical, and libm is already loaded into any host process.)
 
-Linux x86-64 only (``binaries/linux64``), with the system C compiler
-(``$CC`` or ``cc``).  Standard library only.
+The binary is built for Linux x86-64 (``binaries/linux64``) with the system
+C compiler (``$CC`` or ``cc``), and for Windows x86-64 (``binaries/win64``)
+with Debian's mingw-w64 cross compiler (:data:`WIN64_CC`) when it is on the
+PATH; without it the FMU has linux64 only.  ``documentation/building.txt``
+names the FMI headers and the compile lines.  Standard library only.
 
-Usage: ``python -m harness.cosim.native_build [OUT_DIR]``.
+Usage: ``python -m harness build`` builds every FMU (the native ones into
+``dist/native``).  ``python -m harness.cosim.native_build [OUT_DIR]`` builds
+the native controller alone, into ``dist/native`` by default; it refuses to
+overwrite a pythonfmu FMU.
 """
 from __future__ import annotations
 
@@ -36,6 +42,7 @@ import hashlib
 import html
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -61,6 +68,15 @@ GUID_PLACEHOLDER = "@FMU_GUID@"
 CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fvisibility=hidden", "-Wall", "-Wextra")
 #: FMI 2.0 platform folder of the binary.
 PLATFORM = "linux64"
+#: Debian's (gcc-mingw-w64-x86-64) cross compiler for binaries/win64.
+WIN64_CC = "x86_64-w64-mingw32-gcc"
+#: Flags of the win64 build.  Only the fmi2 functions are exported (``DRIVE_API`` empty: the kernel's
+#: ctypes exports stay inside), libgcc is linked in, so the DLL needs only KERNEL32 and msvcrt, and the
+#: symbol table is stripped (-s).
+WIN64_CFLAGS = ("-O2", "-shared", "-std=c99", "-ffp-contract=off", "-Wall", "-Wextra", "-DDRIVE_API=",
+                "-static-libgcc", "-s")
+#: Where ``python -m harness build`` writes the native FMUs (the pythonfmu ones go in ``dist/``).
+DEFAULT_NATIVE_OUT = Path("dist") / "native"
 #: The pythonfmu slave whose description, author, version and license the native controller repeats.
 CONTROLLER_SLAVE = Path(double_worm_drive.__file__).resolve().parent / "slaves" / "PositionController.py"
 CONTROLLER_HEADER = "position_controller_variables.h"
@@ -114,12 +130,23 @@ def content_guid(*parts: bytes) -> str:
     return "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=4)) + "}"
 
 
+def win64_compiler() -> str | None:
+    """Path of the mingw-w64 cross compiler (:data:`WIN64_CC`), or None when it is not installed."""
+    return shutil.which(WIN64_CC)
+
+
 def compile_shared_library(sources: Sequence[Path], output: Path, include_dirs: Sequence[Path] = (),
-                           extra_cflags: Sequence[str] = ()) -> Path:
-    """Compile ``sources`` into the shared library ``output`` with :data:`CFLAGS`, the FMI headers and -lm."""
-    cc = os.environ.get("CC", "cc")
+                           extra_cflags: Sequence[str] = (), platform: str = PLATFORM) -> Path:
+    """Compile ``sources`` into the shared library ``output`` with :data:`CFLAGS`, the FMI headers and -lm.
+
+    ``platform="win64"`` cross-compiles a DLL with :data:`WIN64_CC` and :data:`WIN64_CFLAGS`.
+    """
+    if platform == "win64":
+        cc, flags = win64_compiler() or WIN64_CC, WIN64_CFLAGS
+    else:
+        cc, flags = os.environ.get("CC", "cc"), CFLAGS
     output.parent.mkdir(parents=True, exist_ok=True)
-    command = [cc, *CFLAGS, *extra_cflags, *(f"-I{d}" for d in include_dirs), f"-I{fmi_headers()}",
+    command = [cc, *flags, *extra_cflags, *(f"-I{d}" for d in include_dirs), f"-I{fmi_headers()}",
                *map(str, sources), "-o", str(output), "-lm"]
     try:
         result = subprocess.run(command, capture_output=True, text=True)
@@ -149,19 +176,84 @@ def _with_source_files(model_description: str, model_identifier: str, c_files: S
     return parseString(ET.tostring(root, encoding="UTF-8")).toprettyxml(indent="  ", encoding="UTF-8").decode()
 
 
+def fmu_kind(path: Path) -> str | None:
+    """``"native"`` or ``"pythonfmu"`` for an existing FMU file, None if there is none (or it is no FMU)."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            names = set(z.namelist())
+    except (OSError, zipfile.BadZipFile):
+        return None
+    if "resources/slavemodule.txt" in names:
+        return "pythonfmu"
+    if any(n.startswith("sources/") for n in names) and "modelDescription.xml" in names:
+        return "native"
+    return None
+
+
+def refuse_other_kind(target: Path, kind: str) -> None:
+    """Raise ``FileExistsError`` if ``target`` is an FMU of the other kind than ``kind`` (one place per FMU)."""
+    found = fmu_kind(Path(target))
+    if found is not None and found != kind:
+        raise FileExistsError(f"{target} is a {found} FMU; not overwriting it with the {kind} build (the native "
+                              f"FMUs go in {DEFAULT_NATIVE_OUT}/, the pythonfmu FMUs in dist/)")
+
+
+def building_note(model_identifier: str, c_files: Sequence[str], platforms: Sequence[str]) -> str:
+    """Text of ``documentation/building.txt``: the FMI headers and the compile lines of ``sources/``."""
+    files = " ".join(f"sources/{n}" for n in c_files)
+    return f"""Rebuilding {model_identifier} from sources/
+{'=' * (len(model_identifier) + 24)}
+
+This FMU ships binaries for: {', '.join(platforms)}.  sources/ holds every C file and
+header it needs, generated headers included; the C files are listed in
+<SourceFiles> of modelDescription.xml.
+
+FMI headers (not shipped: they are the FMI standard's, not this project's):
+  fmi2Functions.h, fmi2FunctionTypes.h, fmi2TypesPlatform.h of FMI 2.0.
+  fmpy ships them in fmpy/c-code (fmpy 0.3.32: the FMI 2.0.1 header set);
+  the modelica/fmi-standard release v2.0.4 has them under headers/.
+  Put their folder on the include path as <fmi2>.
+
+Keep floating-point contraction and fast-math off: the results are bit for bit
+those of the project's Python model only without them.
+
+Linux x86-64 (binaries/linux64):
+  cc {' '.join(CFLAGS)} -I<fmi2> -Isources {files} -o {model_identifier}.so -lm
+
+Windows x86-64 from Linux (binaries/win64; Debian's gcc-mingw-w64-x86-64):
+  {WIN64_CC} {' '.join(WIN64_CFLAGS)} -I<fmi2> -Isources {files} -o {model_identifier}.dll -lm
+
+Windows with MSVC (binaries/win64; /fp:strict keeps contraction off):
+  cl /O2 /fp:strict /LD /DDRIVE_API= /I<fmi2> /Isources {' '.join(f.replace('/', chr(92)) for f in files.split())} /Fe:{model_identifier}.dll
+
+With fmpy (CMake; the `cmake` wheel from PyPI if the machine has none), on the
+unzipped FMU folder:
+  python -c "import fmpy.build as b; b.build_platform_binary('<unzipped FMU>')"
+"""
+
+
 def build_native_fmu(target: Path, model_identifier: str, model_description: str, sources: Sequence[Path],
                      include_dirs: Sequence[Path] = (), generated: Mapping[str, str] | None = None,
-                     documentation: str | None = None, extra_cflags: Sequence[str] = ()) -> Path:
+                     documentation: str | None = None, extra_cflags: Sequence[str] = (),
+                     win64: bool | None = None) -> Path:
     """Compile and package a native FMI 2.0 co-simulation FMU at ``target``; return ``target``.
 
     ``sources``: the C and header files of the FMU (file names unique); every
     ``*.h`` in ``include_dirs`` is shipped too.  ``generated``: header name ->
     text, written next to them.  ``model_description``: the XML with
     :data:`GUID_PLACEHOLDER` as its guid; ``<SourceFiles>`` is filled in here.
-    ``documentation``: the HTML of ``documentation/index.html``.
+    ``documentation``: the HTML of ``documentation/index.html``.  ``win64``:
+    also cross-compile ``binaries/win64`` (None: when :func:`win64_compiler`
+    finds the cross compiler; ``extra_cflags`` apply to linux64 only).
+    Refuses to overwrite a pythonfmu FMU at ``target``.
     """
     if sys.platform != "linux":
         raise RuntimeError(f"native FMUs are built for {PLATFORM} only, not {sys.platform}")
+    refuse_other_kind(target, "native")
+    if win64 is None:
+        win64 = win64_compiler() is not None
+    elif win64 and win64_compiler() is None:
+        raise RuntimeError(f"win64 build asked for, but {WIN64_CC} is not installed (gcc-mingw-w64-x86-64)")
     if GUID_PLACEHOLDER not in model_description:
         raise ValueError(f"the model description must carry guid={GUID_PLACEHOLDER!r}")
     generated = dict(generated or {})
@@ -199,10 +291,17 @@ def build_native_fmu(target: Path, model_identifier: str, model_description: str
         binary = compile_shared_library([staged / n for n in c_files],
                                         Path(tmp) / "binaries" / PLATFORM / f"{model_identifier}.so",
                                         extra_cflags=extra_cflags)
-        entries = [("modelDescription.xml", description.encode()),
-                   (f"binaries/{PLATFORM}/{binary.name}", binary.read_bytes()),
+        binaries = [(f"binaries/{PLATFORM}/{binary.name}", binary.read_bytes())]
+        if win64:
+            dll = compile_shared_library([staged / n for n in c_files],
+                                         Path(tmp) / "binaries" / "win64" / f"{model_identifier}.dll",
+                                         platform="win64")
+            binaries.append((f"binaries/win64/{dll.name}", dll.read_bytes()))
+        platforms = [name.split("/")[1] for name, _ in binaries]
+        entries = [("modelDescription.xml", description.encode()), *binaries,
                    *((f"sources/{n}", files[n]) for n in sorted(files)),
-                   ("documentation/index.html", documentation.encode())]
+                   ("documentation/index.html", documentation.encode()),
+                   ("documentation/building.txt", building_note(model_identifier, c_files, platforms).encode())]
         with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as z:
             for name, data in entries:
                 info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
@@ -347,18 +446,22 @@ def controller_documentation() -> str:
             "<th>meaning</th></tr>" + rows + "</table></body></html>")
 
 
-def build_native_controller(out_dir: Path, extra_cflags: Sequence[str] = ()) -> Path:
+def build_native_controller(out_dir: Path, extra_cflags: Sequence[str] = (), win64: bool | None = None) -> Path:
     """Build ``out_dir/PositionController.fmu``, the controller in plain C; return its path."""
     return build_native_fmu(Path(out_dir) / "PositionController.fmu", "PositionController",
                             controller_model_description(),
                             [*PLUMBING, NATIVE_SOURCES / "position_controller.c"],
                             generated={CONTROLLER_HEADER: controller_header()},
-                            documentation=controller_documentation(), extra_cflags=extra_cflags)
+                            documentation=controller_documentation(), extra_cflags=extra_cflags, win64=win64)
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    print(build_native_controller(Path(argv[0]) if argv else Path("dist")))
+    try:
+        print(build_native_controller(Path(argv[0]) if argv else DEFAULT_NATIVE_OUT))
+    except FileExistsError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     return 0
 
 

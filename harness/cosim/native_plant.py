@@ -56,7 +56,9 @@ from harness.cosim.build import (
     patch_model_description,
 )
 from harness.cosim.native_build import (
+    DEFAULT_NATIVE_OUT,
     GUID_PLACEHOLDER,
+    WIN64_CC,
     NATIVE_SOURCES,
     PLUMBING,
     _c_comment,
@@ -65,6 +67,7 @@ from harness.cosim.native_build import (
     add_capabilities,
     build_native_controller,
     build_native_fmu,
+    win64_compiler,
 )
 
 #: The C sources of the stepping kernel and the setup (``double_worm_drive/kernel/``).
@@ -73,8 +76,6 @@ KERNEL_SOURCES_DIR = Path(double_worm_drive.__file__).resolve().parent / "kernel
 PLANT_SLAVE = Path(double_worm_drive.__file__).resolve().parent / "slaves" / "DoubleWormDrive.py"
 PLANT_HEADER = "double_worm_drive_variables.h"
 MODEL_IDENTIFIER = "DoubleWormDrive"
-#: Default output folder of :func:`build_native_all` / ``main``.
-DEFAULT_NATIVE_OUT = Path("dist") / "native"
 
 #: Where the native plant behaves differently from the pythonfmu plant (also in its documentation).
 DEVIATIONS = (
@@ -296,11 +297,11 @@ def plant_sources() -> list[Path]:
 
 # --- builders ----------------------------------------------------------------------------------------
 
-def build_native_plant(out_dir: Path, extra_cflags: Sequence[str] = ()) -> Path:
+def build_native_plant(out_dir: Path, extra_cflags: Sequence[str] = (), win64: bool | None = None) -> Path:
     """Build ``out_dir/DoubleWormDrive.fmu``, the plant in plain C; return its path."""
     return build_native_fmu(Path(out_dir) / "DoubleWormDrive.fmu", MODEL_IDENTIFIER, plant_model_description(),
                             plant_sources(), generated=plant_generated_headers(),
-                            documentation=plant_documentation(), extra_cflags=extra_cflags)
+                            documentation=plant_documentation(), extra_cflags=extra_cflags, win64=win64)
 
 
 def native_system_structure(plant_overrides: dict | None = None) -> str:
@@ -336,6 +337,9 @@ def build_native_ssp(out_dir: Path, plant: Path, controller: Path, plant_overrid
 def build_native_all(out_dir: Path = DEFAULT_NATIVE_OUT) -> list[Path]:
     """Native plant, native controller and the SSP of the closed loop in ``out_dir`` (meant to be dist/native/)."""
     out_dir = Path(out_dir)
+    if win64_compiler() is None:
+        sys.stderr.write(f"note: {WIN64_CC} not found, so the native FMUs get binaries/linux64 only "
+                         "(for win64: apt-get install gcc-mingw-w64-x86-64)\n")
     plant = build_native_plant(out_dir)
     controller = build_native_controller(out_dir)
     return [plant, controller, build_native_ssp(out_dir, plant, controller)]

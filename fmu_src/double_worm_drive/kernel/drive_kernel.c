@@ -582,7 +582,9 @@ int rk4_step(const drive_constants *k, const double *x, const double *slip, cons
 {
     const int n = n_states(k);
     double k1[DRIVE_MAX_STATES], k2[DRIVE_MAX_STATES], k3[DRIVE_MAX_STATES], k4[DRIVE_MAX_STATES];
-    double s[DRIVE_MAX_STATES], h6;
+    /* Zeroed: only the first n entries are stage states, and derivatives() reads those only, but a
+       compiler cannot prove n <= DRIVE_MAX_STATES (mingw's -Wmaybe-uninitialized). */
+    double s[DRIVE_MAX_STATES] = {0.0}, h6;
     int i, status;
 
     /* Python raises at the first error and the step is discarded. */
