@@ -201,7 +201,7 @@ def build_parser() -> argparse.ArgumentParser:
     from harness.experiments.matrix import DEMO_DRIVES, MATRIX_DRIVES
     from harness.servo.drives import DRIVES
 
-    parser = _Parser(prog=PROG, description="The double worm-gear rotary-table drive: FMU builds, closed-loop "
+    parser = _Parser(prog=PROG, allow_abbrev=False, description="The double worm-gear rotary-table drive: FMU builds, closed-loop "
                      "experiments, the comparison matrix, sweeps, tuning and the paper study. Every command "
                      "writes JSON and PNG figures to --out; bad arguments exit with code 2.",
                      formatter_class=_Help)
@@ -210,7 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     def command(name, help_text, func, fmu=True, out=True, details=""):
         description = f"{help_text}\n\n{details}" if details else help_text
-        p = sub.add_parser(name, help=help_text, description=description, formatter_class=_Help)
+        p = sub.add_parser(name, help=help_text, description=description, formatter_class=_Help, allow_abbrev=False)
         if fmu:
             p.add_argument("--fmu", type=fmu_file, default=str(DEFAULT_FMU), help="plant FMU")
         if out:

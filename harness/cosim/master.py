@@ -44,6 +44,18 @@ class SimulationError(RuntimeError):
         self.step, self.time, self.messages, self.partial = step, time, messages, partial
 
 
+class MissingVariableError(KeyError):
+    """The FMU has no variable of that name: usually the wrong FMU (the controller passed as the plant)."""
+
+    def __init__(self, name: str, fmu_path: Path, model_identifier: str):
+        super().__init__(name)
+        self.name, self.fmu_path, self.model_identifier = name, fmu_path, model_identifier
+
+    def __str__(self) -> str:  # KeyError's str() would quote the whole message
+        return (f"the FMU {self.fmu_path} ({self.model_identifier}) has no variable {self.name}; "
+                f"is it the FMU this command expects?")
+
+
 class Master:
     """Co-simulation of one FMU with a fixed communication step.
 
@@ -91,19 +103,23 @@ class Master:
         self.messages.append(f"[{_STATUS.get(status, status)}] {text}")
 
     # --- variable access ------------------------------------------------------
+    def _missing(self, name: str) -> MissingVariableError:
+        return MissingVariableError(name, self.fmu_path, self.model_description.coSimulation.modelIdentifier)
+
+    def _variable(self, name: str):
+        var = self.variables.get(name)
+        if var is None:
+            raise self._missing(name)
+        return var
+
     def _vr(self, name: str) -> int:
-        try:
-            return self.variables[name].valueReference
-        except KeyError:
-            raise KeyError(f"the FMU has no variable {name!r}") from None
+        return self._variable(name).valueReference
 
     def set(self, values: Mapping[str, object]) -> None:
         """Set variables of any type by name."""
         s = self._slave
         for name, value in values.items():
-            var = self.variables.get(name)
-            if var is None:
-                raise KeyError(f"the FMU has no variable {name!r}")
+            var = self._variable(name)
             vr = [var.valueReference]
             if var.type == "Real":
                 s.setReal(vr, [float(value)])
@@ -118,7 +134,7 @@ class Master:
         """Read variables of any type by name."""
         out = {}
         for name in names:
-            var = self.variables[name]
+            var = self._variable(name)
             vr = [var.valueReference]
             if var.type == "Real":
                 out[name] = self._slave.getReal(vr)[0]
@@ -141,9 +157,7 @@ class Master:
 
         groups = {}
         for name in names:
-            var = self.variables.get(name)
-            if var is None:
-                raise KeyError(f"the FMU has no variable {name!r}")
+            var = self._variable(name)
             groups.setdefault("Integer" if var.type == "Enumeration" else var.type, []).append(name)
         s = self._slave
         calls = []
