@@ -298,3 +298,18 @@ def test_native_sources_compile_with_all_warnings_as_errors(compiler, native_fmu
                                *flags, f"-I{fmi_headers()}", f"-I{sources}", *map(str, sorted(sources.glob("*.c"))),
                                "-o", str(out), "-lm"], capture_output=True, text=True)
         assert done.returncode == 0, f"{compiler}, {fmu.stem}:\n{done.stderr}"
+
+
+def test_without_mingw_the_build_says_so_in_one_line_and_ships_linux64_only(tmp_path, monkeypatch, capsys):
+    from harness.cosim import native_build, native_plant
+
+    monkeypatch.setattr(native_build, "win64_compiler", lambda: None)
+    monkeypatch.setattr(native_plant, "win64_compiler", lambda: None)
+    paths = native_plant.build_native_all(tmp_path)
+    notes = [line for line in capsys.readouterr().err.splitlines() if WIN64_CC in line]
+    assert len(notes) == 1 and "linux64 only" in notes[0]
+    for fmu in paths[:2]:
+        with zipfile.ZipFile(fmu) as z:
+            platforms = {n.split("/")[1] for n in z.namelist() if n.startswith("binaries/")}
+            assert platforms == {"linux64"}
+            assert "ships binaries for: linux64." in z.read("documentation/building.txt").decode()
