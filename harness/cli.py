@@ -201,10 +201,10 @@ def build_parser() -> argparse.ArgumentParser:
     from harness.experiments.matrix import DEMO_DRIVES, MATRIX_DRIVES
     from harness.servo.drives import DRIVES
 
-    parser = _Parser(prog=PROG, allow_abbrev=False, description="The double worm-gear rotary-table drive: FMU builds, closed-loop "
+    parser = _Parser(prog=PROG, description="The double worm-gear rotary-table drive: FMU builds, closed-loop "
                      "experiments, the comparison matrix, sweeps, tuning and the paper study. Every command "
                      "writes JSON and PNG figures to --out; bad arguments exit with code 2.",
-                     formatter_class=_Help)
+                     formatter_class=_Help, allow_abbrev=False)
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 

@@ -411,7 +411,8 @@ def check_states(fmu: Path, host_memory: bool = True) -> None:
         d.close()
 
 
-LOOP_OUTPUTS = [("plant", "table.angle"), ("positionController", "motorA.torque"), ("positionController", "motorB.torque")]
+LOOP_OUTPUTS = [("plant", "table.angle"), ("positionController", "motorA.torque"),
+                ("positionController", "motorB.torque")]
 
 
 def worker(mode: str, *args: str) -> int:

@@ -1017,7 +1017,8 @@ def test_ecos_cli_without_preload_equals_fmpy_to_its_six_decimals(native_fmu, fm
         assert np.all(np.abs(other[name] - fmpy_reference[name]) <= bound), name
 
 
-LOOP_OUTPUTS = [("plant", "table.angle"), ("positionController", "motorA.torque"), ("positionController", "motorB.torque")]
+LOOP_OUTPUTS = [("plant", "table.angle"), ("positionController", "motorA.torque"),
+                ("positionController", "motorB.torque")]
 
 
 @pytest.fixture(scope="module")
