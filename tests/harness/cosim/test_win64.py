@@ -192,6 +192,15 @@ def compile_with_portable_math(fmu: Path, platform: str, tmp: Path) -> Path:
     return out
 
 
+@pytest.mark.parametrize("kind", ["plant", "controller"])
+def test_the_test_host_on_linux64_steps_as_fmpy(kind, native_fmus, hosts, tmp_path):
+    """The minimal host is a faithful FMI host: on the linux64 binary it prints fmpy's outputs, bit for bit."""
+    fmu = native_fmus[kind]
+    rows = run_host(hosts["linux64"], fmu, "linux64", tmp_path, kind)
+    assert len(set(rows)) > STEPS // 2
+    assert rows == fmpy_rows(fmu, kind)
+
+
 @needs_mingw
 @needs_wine
 def test_win64_under_wine_equals_linux64_bit_for_bit_given_the_same_libm(native_fmus, hosts, tmp_path):
