@@ -204,13 +204,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog=PROG, description="The double worm-gear rotary-table drive: FMU builds, closed-loop "
                      "experiments, the comparison matrix, sweeps, tuning and the paper study. Every command "
                      "writes JSON and PNG figures to --out; bad arguments exit with code 2.",
-                     formatter_class=_Help)
+                     formatter_class=_Help, allow_abbrev=False)
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def command(name, help_text, func, fmu=True, out=True, details=""):
         description = f"{help_text}\n\n{details}" if details else help_text
-        p = sub.add_parser(name, help=help_text, description=description, formatter_class=_Help)
+        p = sub.add_parser(name, help=help_text, description=description, formatter_class=_Help, allow_abbrev=False)
         if fmu:
             p.add_argument("--fmu", type=fmu_file, default=str(DEFAULT_FMU), help="plant FMU")
         if out:

@@ -778,8 +778,11 @@ def test_same_variables_as_the_pythonfmu_plant(native_fmu, plant_fmu):
     assert [(u.name, repr(u.baseUnit)) for u in a.unitDefinitions] == \
         [(u.name, repr(u.baseUnit)) for u in b.unitDefinitions]
     for kind in ("outputs", "initialUnknowns"):
-        assert [(u.variable.name, u.dependencies) for u in getattr(a, kind)] == \
-            [(u.variable.name, u.dependencies) for u in getattr(b, kind)], kind
+        def dependencies(md):
+            return [(u.variable.name, None if u.dependencies is None else [d.name for d in u.dependencies])
+                    for u in getattr(md, kind)]
+
+        assert dependencies(a) == dependencies(b), kind
 
 
 # --- tests: results ----------------------------------------------------------------------------------------
@@ -1014,7 +1017,8 @@ def test_ecos_cli_without_preload_equals_fmpy_to_its_six_decimals(native_fmu, fm
         assert np.all(np.abs(other[name] - fmpy_reference[name]) <= bound), name
 
 
-LOOP_OUTPUTS = [("plant", "table.angle"), ("controller", "motorA.torque"), ("controller", "motorB.torque")]
+LOOP_OUTPUTS = [("plant", "table.angle"), ("positionController", "motorA.torque"),
+                ("positionController", "motorB.torque")]
 
 
 @pytest.fixture(scope="module")
@@ -1047,7 +1051,7 @@ def test_native_ssp_in_libcosim_equals_the_harness_loop(native_fmu, native_loop)
     swing = np.ptp(expected["table.angle"][1:])
     assert swing > math.radians(0.5)
     assert np.max(np.abs(table - expected["table.angle"][1:])) < 1e-9 * swing
-    np.testing.assert_allclose(native_loop[("controller", "motorA.torque")], expected["motorA.torque"][1:],
+    np.testing.assert_allclose(native_loop[("positionController", "motorA.torque")], expected["motorA.torque"][1:],
                                rtol=1e-9, atol=1e-9)
 
 
