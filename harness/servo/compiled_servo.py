@@ -146,7 +146,7 @@ def run_compiled(master, config, reference, stop_time: float, load=None, progres
 
     Same record as the reference path (``loop._run_industrial``), bit for bit.
     """
-    from harness.cosim.master import SimulationError
+    from harness.cosim.master import MissingVariableError, SimulationError
 
     settings = config.servo
     step = config.step
@@ -156,7 +156,7 @@ def run_compiled(master, config, reference, stop_time: float, load=None, progres
     variables = master.variables
     for name in ("motorA.angle", "motorB.angle", "table.angle", "motorA.torque", "motorB.torque", "table.loadTorque"):
         if name not in variables:
-            raise KeyError(f"the FMU {master.fmu_path} has no variable {name!r}: is it the plant FMU?")
+            raise MissingVariableError(name, master.fmu_path, master.model_description.coSimulation.modelIdentifier)
     reals = [v for v in master.outputs if variables[v].type == "Real"]
     integers = [v for v in master.outputs if variables[v].type in ("Integer", "Enumeration")]
     if len(integers) > _MAX_INTEGERS:
