@@ -22,7 +22,10 @@ from harness.cosim.master import DEFAULT_FMU, require_fmu
 from harness.progress import design_notice, end_line
 from harness.servo.defaults import DEFAULT_CONTROLLER, LOOPS
 
+#: The program's name when it cannot be told from how it was started (``python -m harness``).
 PROG = "python -m harness"
+#: The console script's name (pyproject.toml, ``[project.scripts]``).
+SCRIPT = "double-worm-drive"
 #: Exit code after Ctrl-C (128 + SIGINT, as a shell reports it).
 INTERRUPTED = 130
 
@@ -49,8 +52,34 @@ def plain(text: str) -> str:
     return text
 
 
-class _Help(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """Show defaults; keep the descriptions' line breaks; print docstring markup as plain text."""
+def program_name(argv0: str | None = None) -> str:
+    """The name the program was started by: ``double-worm-drive`` for the console script, else ``python -m harness``.
+
+    ``argv0`` defaults to ``sys.argv[0]``: the script's path, or the path of
+    ``harness/__main__.py`` under ``python -m harness`` (argparse would show ``__main__.py``).
+    """
+    name = Path(sys.argv[0] if argv0 is None else argv0).name
+    if name.endswith((".exe", "-script.py")):  # Windows launchers of the console script
+        name = name.rsplit(".exe", 1)[0].rsplit("-script.py", 1)[0]
+    return name if name == SCRIPT else PROG
+
+
+def default_text(value) -> str | None:
+    """A default as the option accepts it (a list comma-separated), or None where there is no value to show."""
+    if value is None or value is False or value is argparse.SUPPRESS:
+        return None
+    if isinstance(value, (list, tuple)):
+        return ",".join(f"{v:g}" if isinstance(v, float) else str(v) for v in value)
+    return str(value)
+
+
+class _Help(argparse.RawDescriptionHelpFormatter):
+    """Defaults that are values; the descriptions' line breaks kept; docstring markup as plain text.
+
+    A default is shown only when it is a value: not for flags, and not for
+    None, whose meaning the option's help states.  A list default is shown
+    in the comma-separated form the option accepts.
+    """
 
     def _format_text(self, text):
         """Plain text; a paragraph written as one long line is wrapped, other line breaks are kept."""
@@ -61,7 +90,11 @@ class _Help(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpF
         return super()._format_text("\n\n".join(paragraphs))
 
     def _get_help_string(self, action):
-        return plain(super()._get_help_string(action) or "")
+        text = plain(action.help or "")
+        shown = default_text(action.default) if action.option_strings else None
+        if shown is not None and "%(default)" not in text and "default" not in text:
+            text += " (default: " + shown.replace("%", "%%") + ")"
+        return text
 
 
 # --------------------------------------------------------------------------- argument types
@@ -196,12 +229,32 @@ def _install_sigint():
 
 
 # --------------------------------------------------------------------------- the parser
-def build_parser() -> argparse.ArgumentParser:
-    """The CLI's parser: every subcommand and its validated options."""
+#: One example per subcommand, printed under its --help after the program's name and the subcommand.
+EXAMPLES = {
+    "build": "--out dist",
+    "demo": "--jobs 2",
+    "lost-motion": "--drive single-b20 --positions 0,90 --repeats 2",
+    "iso230": "--drive double-ff --loop full --runs 3",
+    "reversal": "--drive double-b20 --kind triangle --amplitude 1",
+    "preload": "--preloads 1100,1150,1200",
+    "compare": "--short --drives double,single-b20 --jobs 2",
+    "sweep": "examples/sweep_backlash_gains.toml --jobs 2",
+    "tune": "--drives double-b20 --map --jobs 2",
+    "paper": "--reduced",
+}
+
+
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The CLI's parser: every subcommand and its validated options.
+
+    ``prog`` (default :func:`program_name`) is the name in the usage lines,
+    the messages and each subcommand's example (:data:`EXAMPLES`).
+    """
     from harness.experiments.matrix import DEMO_DRIVES, MATRIX_DRIVES
     from harness.servo.drives import DRIVES
 
-    parser = _Parser(prog=PROG, description="The double worm-gear rotary-table drive: FMU builds, closed-loop "
+    prog = prog or program_name()
+    parser = _Parser(prog=prog, description="The double worm-gear rotary-table drive: FMU builds, closed-loop "
                      "experiments, the comparison matrix, sweeps, tuning and the paper study. Every command "
                      "writes JSON and PNG figures to --out; bad arguments exit with code 2.",
                      formatter_class=_Help)
@@ -210,11 +263,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     def command(name, help_text, func, fmu=True, out=True, details=""):
         description = f"{help_text}\n\n{details}" if details else help_text
-        p = sub.add_parser(name, help=help_text, description=description, formatter_class=_Help)
+        p = sub.add_parser(name, help=help_text, description=description, formatter_class=_Help,
+                           epilog=f"example:\n  {prog} {name} {EXAMPLES[name]}".rstrip())
         if fmu:
             p.add_argument("--fmu", type=fmu_file, default=str(DEFAULT_FMU), help="plant FMU")
         if out:
-            p.add_argument("--out", type=Path, default=None, help=f"output folder (default results/{name}/)")
+            p.add_argument("--out", type=Path, default=None, help=f"output folder (default: results/{name}/)")
         p.set_defaults(func=func)
         return p
 
@@ -234,27 +288,28 @@ def build_parser() -> argparse.ArgumentParser:
 
     b = command("build", "build DoubleWormDrive.fmu, PositionController.fmu and RotaryTableLoop.ssp from the "
                          "installed package: the pythonfmu ones in OUT, the native C ones in OUT/native "
-                         "(about 10 s)", commands.cmd_build, fmu=False, out=False)
+                         "(seconds)", commands.cmd_build, fmu=False, out=False)
     b.add_argument("--out", type=Path, default=commands.DEFAULT_BUILD_OUT, help="output folder")
 
-    demo = command("demo", "table-load reversal and the short comparison matrix (about 30 s)",
+    demo = command("demo", "table-load reversal and the short comparison matrix (seconds)",
                    commands.cmd_demo)
     matrix_args(demo, 2, DEMO_DRIVES)
 
-    lm = command("lost-motion", "approach positions from both sides; lost motion in arcsec (about 4 s)",
+    lm = command("lost-motion", "approach positions from both sides; lost motion in arcsec (seconds)",
                  commands.cmd_lost_motion)
     drive_args(lm)
     lm.add_argument("--positions", type=angles, default="0,90,200", help="degrees, comma-separated")
     lm.add_argument("--repeats", type=at_least(1), default=3, help="approaches per side and position")
 
-    iso = command("iso230", "ISO 230-2 bidirectional positioning test of the rotary axis (about 12 s)",
+    iso = command("iso230", "ISO 230-2 bidirectional positioning test of the rotary axis (seconds)",
                   commands.cmd_iso230)
     drive_args(iso)
     iso.add_argument("--runs", type=at_least(2), default=5, help="runs per direction (ISO: 5)")
     iso.add_argument("--n-targets", type=at_least(2), default=9, help="number of targets (ISO: >= 8)")
-    iso.add_argument("--targets", type=angles, default=None, help="explicit targets in degrees")
+    iso.add_argument("--targets", type=angles, default=None,
+                     help="explicit targets in degrees, comma-separated (default: --n-targets irregular targets)")
 
-    rev = command("reversal", "sine or triangle tracking with reversals: spike, delay, RMS error (about 3 s)",
+    rev = command("reversal", "sine or triangle tracking with reversals: spike, delay, RMS error (seconds)",
                   commands.cmd_reversal)
     drive_args(rev)
     rev.add_argument("--kind", choices=["sine", "triangle"], default="sine", help="reference shape")
@@ -263,7 +318,7 @@ def build_parser() -> argparse.ArgumentParser:
     rev.add_argument("--band", type=positive, default=1.0,
                      help="error band [arcsec] that ends a reversal's window (else the next reversal ends it)")
 
-    pre = command("preload", "preload sufficiency: lost motion under steady + alternating table load (about 3 s)",
+    pre = command("preload", "preload sufficiency: lost motion under steady + alternating table load (seconds)",
                   commands.cmd_preload)
     pre.add_argument("--preloads", type=number_list(non_negative), default="500,800,1000,1100,1200,1500,2000",
                      help="assembly forces [N], comma-separated")
@@ -274,7 +329,7 @@ def build_parser() -> argparse.ArgumentParser:
     pre.add_argument("--threshold", type=positive, default=0.5, help="lost-motion threshold [arcsec]")
 
     cmp_ = command("compare", "comparison matrix: drives x loops, lost motion, reversal, ISO 230-2 "
-                              "(the full matrix of 28 cells about 3 minutes with --jobs 2)", commands.cmd_compare,
+                              "(minutes for the full matrix)", commands.cmd_compare,
                    details="Ctrl-C writes compare.json and compare.md with the cells that finished.")
     matrix_args(cmp_, 1)
     cmp_.add_argument("--short", action="store_true", help="short matrix (the demo's): no ISO 230-2")
@@ -282,15 +337,16 @@ def build_parser() -> argparse.ArgumentParser:
     swp = command("sweep", "run the cases of a TOML file (grid or list) locally or on Dask; one table "
                            "(run time: the sum of its cases)", commands.cmd_sweep,
                   details="The whole file is checked before any case runs: a bad case is a one-line error naming "
-                          "the case and the key, and nothing runs. Run time: about 0.2 s per simulated second "
-                          "of each case on one process, plus a few seconds per gain design, divided by --jobs. "
+                          "the case and the key, and nothing runs. Run time: the co-simulation of each case's "
+                          "simulated time plus seconds per gain design, divided by --jobs. "
                           "Ctrl-C saves the table of the finished cases; --resume runs only the rest.")
     swp.add_argument("cases", type=Path, help="TOML case file ([base], [grid], [[case]])")
     swp.add_argument("--jobs", type=at_least(1), default=1, help="local worker processes")
-    swp.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786")
+    swp.add_argument("--scheduler", default=None,
+                     help="Dask scheduler address, e.g. tcp://host:8786 (default: --jobs local processes)")
     swp.add_argument("--resume", action="store_true", help="skip the cases already in <out>/sweep.jsonl")
 
-    tun = command("tune", "linear design, co-simulation refinement and the limit-cycle map of the gains (about 1 minute)",
+    tun = command("tune", "linear design, co-simulation refinement and the limit-cycle map of the gains (minutes)",
                   commands.cmd_tune,
                   details="Ctrl-C saves the table of the finished grid cases (<out>/<drive>/refine or map); "
                           "--resume runs only the rest.")
@@ -298,7 +354,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="comma-separated drives")
     tun.add_argument("--loop", choices=list(LOOPS), default="full", help="loop to tune")
     tun.add_argument("--controller", choices=["pid", "cascade"], default=None,
-                     help="default: the loop's default controller")
+                     help="position PID or P-PI cascade (default: the loop's default controller)")
     tun.add_argument("--method", choices=["grid", "nelder-mead"], default="grid", help="refinement search")
     tun.add_argument("--scales", type=number_list(positive), default="0.5,1,2", help="Kp scales of the grid")
     tun.add_argument("--ki-scales", type=number_list(positive), default="0.5,1,2", help="Ki scales of the grid")
@@ -309,13 +365,13 @@ def build_parser() -> argparse.ArgumentParser:
     tun.add_argument("--map", action="store_true", help="also map limit cycles over (Kp, Ki)")
     tun.add_argument("--map-kp", type=number_list(positive), default="0.5,0.75,1,1.5,2,3", help="Kp scales of the map")
     tun.add_argument("--map-ki", type=number_list(non_negative), default="0,0.5,1,2,4,8", help="Ki scales of the map")
-    tun.add_argument("--param", type=param_item, action="append", help="FMU parameter override NAME=VALUE (repeatable)")
+    tun.add_argument("--param", type=param_item, action="append", help="FMU parameter override NAME=VALUE (repeatable; default: none)")
     tun.add_argument("--jobs", type=at_least(1), default=1, help="local worker processes")
-    tun.add_argument("--scheduler", default=None, help="Dask scheduler address")
+    tun.add_argument("--scheduler", default=None, help="Dask scheduler address (default: --jobs local processes)")
     tun.add_argument("--resume", action="store_true", help="skip cases already in the output's sweep.jsonl files")
 
     pap = command("paper", "the paper's dynamic study regenerated, with Floquet, Lyapunov and rattle analysis "
-                           "(about 1 minute; --reduced about 25 s)", commands.cmd_paper, fmu=False)
+                           "(minutes; --reduced: seconds)", commands.cmd_paper, fmu=False)
     pap.add_argument("--reduced", action="store_true", help="coarse grids; the test runs this")
     return parser
 
@@ -323,15 +379,19 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     """Run one command; 0 on success, 1 when a matrix or sweep has failed rows, 2 on an error, 130 on Ctrl-C.
 
+    Messages start with the name the program was started by (:func:`program_name`).
+
     Gain designs that are not cached announce themselves on stderr
     (:func:`harness.progress.design_notice`) while the command runs.
     """
     try:
-        args = build_parser().parse_args(argv)
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        args.prog = parser.prog
     except SystemExit as exc:  # --help (0) or a bad argument (2, its one line already printed)
         return int(exc.code or 0)
     except KeyboardInterrupt:  # Ctrl-C while the imports load
-        print(f"{PROG}: interrupted", file=sys.stderr)
+        print(f"{program_name()}: interrupted", file=sys.stderr)
         return INTERRUPTED
     from harness.servo import drives
 
@@ -344,14 +404,14 @@ def main(argv=None) -> int:
             raise
         end_line()
         text = " ".join(str(exc).split()) or "interrupted"
-        print(f"{PROG} {args.command}: {text}", file=sys.stderr)
+        print(f"{args.prog} {args.command}: {text}", file=sys.stderr)
         return INTERRUPTED
     except Exception as exc:  # noqa: BLE001 - the CLI reports every failure in one line
         if args.debug:
             raise
         end_line()
         text = " ".join(str(exc).split())
-        print(f"{PROG} {args.command}: error: {text}", file=sys.stderr)
+        print(f"{args.prog} {args.command}: error: {text}", file=sys.stderr)
         return 2
     finally:
         drives.design_hook = hook
