@@ -149,7 +149,15 @@ def cmd_lost_motion(args) -> int:
                                                       f"lost motion {result['lost_motion_arcsec']:.3f} arcsec")
     print(f"{args.drive} {args.loop}-closed: lost motion {result['lost_motion_arcsec']:.3f} arcsec "
           f"({out / 'lost-motion.json'})")
+    print_jam(result)
     return 0
+
+
+def print_jam(result: dict) -> None:
+    """A line saying that a positioning run jammed (``status``, :func:`harness.experiments.positioning.run_status`)."""
+    if result.get("status", "ok") != "ok":
+        print(f"{result['status']}: the table stopped {result['largest_miss_arcsec']:.0f} arcsec from a target, beyond "
+              f"the {result['jam_limit_arcsec']:.0f} arcsec final approach; the figures are not positioning errors")
 
 
 def cmd_iso230(args) -> int:
@@ -161,9 +169,11 @@ def cmd_iso230(args) -> int:
     out, payload, result, _ = closed_loop(args, "iso230", lambda m, c, p: iso230_test(
         m, c, targets, runs=args.runs, progress=p))
     write_json(out / "iso230.json", payload)
-    iso230_plot(result, out / "iso230.png", f"ISO 230-2, {args.drive}, {args.loop}-closed loop")
+    iso230_plot(result, out / "iso230.png", f"ISO 230-2, {args.drive}, {args.loop}-closed loop"
+                + (f" ({result['status']})" if result["status"] != "ok" else ""))
     print(f"{args.drive} {args.loop}-closed ISO 230-2 [arcsec]: A {result['A']:.3f}  E {result['E']:.3f}  "
           f"M {result['M']:.3f}  R {result['R']:.3f}  B {result['B']:.3f} ({out / 'iso230.json'})")
+    print_jam(result)
     return 0
 
 
@@ -205,7 +215,7 @@ def cmd_preload(args) -> int:
 
 def cmd_compare(args) -> int:
     from harness.cosim.backends import LocalBackend
-    from harness.experiments.matrix import FULL, SHORT, compare, format_matrix
+    from harness.experiments.matrix import FULL, SHORT, compare, finished, format_matrix
     from harness.experiments.plots import matrix_plot
 
     out = out_dir(args, "compare")
@@ -223,7 +233,7 @@ def cmd_compare(args) -> int:
     matrix_plot(rows, out / "compare.png")
     print(format_matrix(rows))
     print(f"({out / 'compare.json'})")
-    return 0 if all(r["status"] == "ok" for r in rows) else 1
+    return 0 if all(finished(r) for r in rows) else 1
 
 
 class RowRecorder:

@@ -13,6 +13,22 @@ list of cells on a campaign backend (:mod:`harness.cosim.backends`: one
 reused FMU instance per process; Ctrl-C stops the workers at once) and never
 lets one failing cell stop the others: a failure becomes a row whose
 ``status`` holds the error message.
+
+Cells that are not measurements.  A row's ``status`` is ``"ok"``, or:
+
+* ``"jammed"``: a positioning run's table stopped farther from a target than
+  the final approach (:func:`harness.experiments.positioning.run_status`):
+  the drive did not follow the commanded traverse while the FMU accepted
+  every step (the ``ebias-b20`` semi-closed ISO cycle, docs/results.md);
+* ``"diverged"``: the FMU refused a step with its divergence guard (state
+  non-finite or unbounded, or energy gained that no input supplied);
+* ``"error: ..."``: anything else that stopped the cell.
+
+The figures of a jammed or diverged experiment are ``None`` under their
+usual keys; a jammed experiment's computed figures are kept under
+``raw_figures``, and ``experiment_status`` and ``status_reason`` say which
+experiment it was and why.  A jammed cell ran to its end and counts as
+finished (:func:`finished`); a diverged one counts as failed, as before.
 """
 from __future__ import annotations
 
@@ -24,19 +40,63 @@ from pathlib import Path
 from double_worm_drive.parameters import validate
 
 from harness.cosim.backends import LocalBackend, load_error
-from harness.experiments.positioning import iso230_test, lost_motion
+from harness.cosim.master import SimulationError
+from harness.experiments.positioning import APPROACH, JAMMED, OK, iso230_test, lost_motion
 from harness.experiments.tracking import reversal
 from harness.metrics.iso230 import rotary_targets
 from harness.metrics.keys import REVERSAL
 from harness.progress import ProgressCallback
 from harness.servo.defaults import CONTROL_STEP, LOOPS, default_controller
 from harness.servo.drives import ALIASES, DRIVES, make_config
+from harness.units import ARCSEC_PER_RAD
 
 #: Drives of the matrix: preloaded double worm (plain and with friction feed-forward) at the default
 #: gear-mesh gap, and every drive (those two, electrical bias, conventional) at half-gaps of 0, 5 and 20 um.
 MATRIX_DRIVES = tuple(name for name in DRIVES if name not in ALIASES)
 #: The demo's drives: the default drive, then every family at a 20 um half-gap and the gapless conventional.
 DEMO_DRIVES = ("double", "double-b20", "double-ff-b20", "ebias-b20", "single-b20", "single-b0")
+
+
+#: ``status`` of a cell whose FMU refused a step with its divergence guard.
+DIVERGED = "diverged"
+#: The figures of each experiment of a cell, by the experiment's name in ``raw`` and ``experiment_status``.
+FIGURES = {"lost_motion": ("lost_motion_arcsec",), "reversal": REVERSAL,
+           "iso230": tuple(f"iso_{k}_arcsec" for k in ("A", "B", "R", "E", "M"))}
+#: What the mark in a table or figure means (printed under the table when a cell carries it).
+MARK_NOTES = {
+    JAMMED: f"the table stopped farther from a target than the final approach ({APPROACH * 1e3:g} mrad, "
+            f"{APPROACH * ARCSEC_PER_RAD:.0f} arcsec): the drive jammed, so the figure is not a positioning error "
+            "(the JSON keeps it under raw_figures)",
+    DIVERGED: "the FMU refused a step with its divergence guard; nothing was measured",
+}
+
+
+def diverged(exc: BaseException) -> bool:
+    """True if ``exc`` is the FMU refusing a communication step with its divergence guard."""
+    if not isinstance(exc, SimulationError) or exc.step is None:
+        return False
+    return "diverged" in " ".join([str(exc), *exc.messages])
+
+
+def finished(row: dict) -> bool:
+    """True if the cell ran to its end: ``status`` ok or jammed (a jam is the drive's behaviour, not a fault)."""
+    return row.get("status") in (OK, JAMMED)
+
+
+def cell_mark(row: dict, key: str) -> str | None:
+    """The mark that stands for figure ``key`` of ``row`` in tables and figures, or None for a measured value.
+
+    ``"jammed"`` or ``"diverged"`` for a figure of such an experiment,
+    ``"failed"`` for any figure of a row that failed otherwise.
+    """
+    status = row.get("status")
+    if status not in (OK, JAMMED, DIVERGED):
+        return "failed"
+    for name, keys in FIGURES.items():
+        if key in keys:
+            mark = row.get("experiment_status", {}).get(name, OK)
+            return None if mark == OK else mark
+    return None
 
 
 @dataclass(frozen=True)
@@ -74,17 +134,40 @@ def measure_cell(master, drive: str, loop: str, scope: MatrixScope = FULL, contr
         config = make_config(drive, loop, step=step, controller=controller)
         row["gains"] = dict(vars(config.cascade if config.cascade is not None else config.gains))
         row["plant"] = validate(config.plant)
-        lm, _ = lost_motion(master, config, list(scope.positions), repeats=scope.repeats, progress=progress)
-        rev, _ = reversal(master, config, "sine", cycles=scope.sine_cycles)
-        iso = None
+        runs = {"lost_motion": lambda: lost_motion(master, config, list(scope.positions), repeats=scope.repeats,
+                                                   progress=progress),
+                "reversal": lambda: reversal(master, config, "sine", cycles=scope.sine_cycles)}
         if scope.iso_targets is not None:
-            iso, _ = iso230_test(master, config, list(scope.iso_targets), runs=scope.iso_runs)
-        row.update({"lost_motion_arcsec": lm["lost_motion_arcsec"],
-                    **{key: rev[key] for key in REVERSAL}})
-        if iso is not None:
-            row.update({f"iso_{k}_arcsec": iso[k] for k in ("A", "B", "R", "E", "M")})
-        row["raw"] = {"lost_motion": lm, "reversal": rev, "iso230": iso}
-        row["status"] = "ok"
+            runs["iso230"] = lambda: iso230_test(master, config, list(scope.iso_targets), runs=scope.iso_runs)
+        row["raw"] = {"lost_motion": None, "reversal": None, "iso230": None}
+        row["experiment_status"], reasons, raw_figures = {}, [], {}
+        for name, run in runs.items():
+            try:
+                result, _ = run()
+            except SimulationError as exc:
+                if not diverged(exc):
+                    raise
+                row["experiment_status"][name] = DIVERGED
+                reasons.append(f"{name}: {' '.join(str(exc).split())}")
+                row.update(dict.fromkeys(FIGURES[name]))
+                continue
+            row["raw"][name] = result
+            figures = {key: result[key.removeprefix("iso_").removesuffix("_arcsec") if name == "iso230" else key]
+                       for key in FIGURES[name]}
+            status = row["experiment_status"][name] = result.get("status", OK)
+            if status == OK:
+                row.update(figures)
+            else:
+                row.update(dict.fromkeys(figures))
+                raw_figures.update(figures)
+                reasons.append(f"{name}: the table stopped {result['largest_miss_arcsec']:.0f} arcsec from a "
+                               f"target, beyond the {result['jam_limit_arcsec']:.0f} arcsec final approach")
+        statuses = row["experiment_status"].values()
+        row["status"] = DIVERGED if DIVERGED in statuses else JAMMED if JAMMED in statuses else OK
+        if raw_figures:
+            row["raw_figures"] = raw_figures
+        if reasons:
+            row["status_reason"] = "; ".join(reasons)
     except Exception as exc:  # noqa: BLE001 - a failed cell is a row, not the end of the matrix
         row["status"] = f"error: {' '.join(str(exc).split())}"
     row["wall_s"] = time.perf_counter() - t0
@@ -112,36 +195,49 @@ def compare(fmu: str | Path, drives=MATRIX_DRIVES, loops=LOOPS, scope: MatrixSco
     payloads = [(d, lp, scope, controller, step) for d, lp in cells]
     for row in backend.map(cell_task, payloads, fmu):
         rows[(row["drive"], row["loop"])] = row
-        failed += row["status"] != "ok"
+        failed += not finished(row)
         if progress:
             progress(len(rows), len(cells), failed)
     return [rows[c] for c in cells]
 
 
-def _fmt(value, digits: int = 2) -> str:
-    return "—" if value is None or (isinstance(value, float) and math.isnan(value)) else f"{value:.{digits}f}"
+def _fmt(value, digits: int = 2, scale: float = 1.0) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "—"
+    return f"{scale * value:.{digits}f}"
 
 
 def format_matrix(rows: list[dict], markdown: bool = False) -> str:
-    """The matrix as a text (or Markdown) table; angles in arcsec, delay in ms."""
-    with_iso = any("iso_A_arcsec" in r for r in rows)
+    """The matrix as a text (or Markdown) table; angles in arcsec, delay in ms.
+
+    A figure that is not a measurement reads ``jammed`` or ``diverged``
+    (:func:`cell_mark`), and a note under the table says what the mark means.
+    """
+    with_iso = any("iso_A_arcsec" in r or "iso230" in r.get("experiment_status", {}) for r in rows)
     head = ["drive", "loop", "lost motion", "rev. spike", "rev. delay ms", "rev. RMS"]
+    columns = [("lost_motion_arcsec", 2, 1.0), ("reversal_spike_arcsec", 2, 1.0), ("reversal_delay_s", 0, 1e3),
+               ("reversal_rms_arcsec", 2, 1.0)]
     if with_iso:
         head += ["ISO A", "ISO B", "ISO R"]
-    lines = []
+        columns += [(f"iso_{k}_arcsec", 2, 1.0) for k in ("A", "B", "R")]
+    lines, marks = [], []
     for r in rows:
-        if r["status"] != "ok":
+        if not finished(r) and r.get("status") != DIVERGED:
             lines.append([r["drive"], r["loop"], r["status"]] + [""] * (len(head) - 3))
             continue
-        cells = [r["drive"], r["loop"], _fmt(r["lost_motion_arcsec"]), _fmt(r["reversal_spike_arcsec"]),
-                 _fmt(1e3 * r["reversal_delay_s"], 0), _fmt(r["reversal_rms_arcsec"])]
-        if with_iso:
-            cells += [_fmt(r.get(f"iso_{k}_arcsec")) for k in ("A", "B", "R")]
+        cells = [r["drive"], r["loop"]]
+        for key, digits, scale in columns:
+            mark = cell_mark(r, key)
+            cells.append(mark if mark else _fmt(r.get(key), digits, scale))
+            if mark and mark not in marks:
+                marks.append(mark)
         lines.append(cells)
+    notes = [f"{mark}: {MARK_NOTES[mark]}." for mark in marks]
     if markdown:
         out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         out += ["| " + " | ".join(c) + " |" for c in lines]
-        return "\n".join(out)
+        return "\n".join(out + ([""] + notes if notes else []))
     widths = [max(len(str(x)) for x in col) for col in zip(head, *lines)]
     fmt = "  ".join(f"{{:{'<' if i < 2 else '>'}{w}}}" for i, w in enumerate(widths))
-    return "\n".join([fmt.format(*head), "  ".join("-" * w for w in widths)] + [fmt.format(*c) for c in lines])
+    table = [fmt.format(*head), "  ".join("-" * w for w in widths)] + [fmt.format(*c) for c in lines]
+    return "\n".join(table + notes)

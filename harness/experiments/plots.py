@@ -409,13 +409,17 @@ def _panel_limits(values, symlog: bool) -> tuple[float, float]:
 
 def _matrix_panel(ax, rows, drives, loops, key, label, factor, symlog, fmt) -> None:
     """Horizontal bars of one metric: one row per drive, one bar per loop, the value written at its end."""
+    from harness.experiments.matrix import cell_mark
+
     height = 0.8 / len(loops)
     values = []
     for r in rows:
         y = drives.index(r["drive"]) + (loops.index(r["loop"]) - (len(loops) - 1) / 2) * height
-        value = r.get(key) if r["status"] == "ok" else None
+        mark = cell_mark(r, key)
+        value = None if mark else r.get(key)
         if value is None or not np.isfinite(value):
-            ax.text(0.0, y, " failed" if r["status"] != "ok" else " \u2014", va="center", fontsize=7, color="0.4")
+            ax.text(0.0, y, f" {mark or chr(0x2014)}", va="center", fontsize=7, color="0.4",
+                    gid=f"{r['drive']}/{r['loop']}/{mark or 'none'}")
             continue
         v = factor * float(value)
         values.append(v)
@@ -439,11 +443,16 @@ def matrix_figure(rows: list[dict], title: str = "") -> Figure:
     Angles [arcsec] are on symmetric-log axes (linear within
     +-:data:`MATRIX_LINTHRESH`, logarithmic beyond), so a negative lost motion
     is a bar left of zero; the delay is linear in ms.  Every bar has its value
-    written at its end; a failed cell reads 'failed'.  ISO 230-2 panels appear
-    when the rows have them.  The figure grows with the number of drives.
+    written at its end; a figure that is not a measurement reads 'jammed',
+    'diverged' or 'failed' in place of its bar (:func:`harness.experiments.matrix.cell_mark`),
+    and a note under the figure says what the mark means.  ISO 230-2 panels
+    appear when the rows have them.  The figure grows with the number of drives.
     """
+    from harness.experiments.matrix import MARK_NOTES, cell_mark
+
     drives, loops = _unique(r["drive"] for r in rows), _unique(r["loop"] for r in rows)
     panels = [p for p in MATRIX_PANELS if any(p[0] in r for r in rows) or not p[0].startswith("iso_")]
+    marks = _unique(m for r in rows for p in panels if (m := cell_mark(r, p[0])) in MARK_NOTES)
     height = 0.17 * len(rows) + 0.25 * len(drives) + 1.8
     widths = [1.6 if any((r.get(p[0]) or 0) < 0 for r in rows) else 1.0 for p in panels]  # both sides of zero
     fig, axes = plt.subplots(1, len(panels), figsize=(2.1 * sum(widths) + 1.4, height), sharey=True, squeeze=False,
@@ -457,6 +466,9 @@ def matrix_figure(rows: list[dict], title: str = "") -> Figure:
     handles = [plt.Rectangle((0, 0), 1, 1, color=LOOP_COLORS.get(lp, "0.5")) for lp in loops]
     fig.legend(handles, [LOOP_NAMES.get(lp, lp) for lp in loops], loc="outside lower center", ncol=len(loops),
                fontsize=8, frameon=False)
+    if marks:
+        fig.text(0.5, 0.0, "\n".join(f"{m}: {MARK_NOTES[m]}" for m in marks), ha="center", va="top", fontsize=7,
+                 wrap=True, gid="marks")
     fig.suptitle((title or "Comparison matrix") + "\nangles at the table; arcsec axes symmetric-log "
                  f"(linear within \u00b1{MATRIX_LINTHRESH:g}{ARCSEC}, logarithmic beyond), signs kept", fontsize=10)
     return fig

@@ -7,6 +7,12 @@ approached in two stages: a fast move to ``approach`` short of the target
 whose deceleration (``SLOW`` a_max x table inertia = 0.9 N.m) stays below the
 table's friction torque, so the table comes to rest on the flank that drove
 it; then a hold, at whose end the position is read (mean of the last 20 ms).
+
+A run whose table comes to rest farther from a target than ``approach``
+(:data:`APPROACH`, 619 arcsec) never reached the start of its final move: the
+drive is **jammed** (the table did not follow the commanded traverse while
+every FMU step was accepted), and the run's ``status`` says so
+(:func:`run_status`).  Its figures are then not positioning errors.
 """
 from __future__ import annotations
 
@@ -22,9 +28,28 @@ from harness.units import ARCSEC_PER_RAD
 
 FAST = (3.0, 10.0)      # rad/s, rad/s^2: rapid traverse of a rotary table (29 r/min)
 SLOW = (8e-3, 0.02)     # final approach: worm sliding 0.055 m/s (5.5 x Stribeck), table 8 x Stribeck
-APPROACH = 3e-3         # rad (206 arcsec): reaches the slow speed and takes up any gap and wind-up
+APPROACH = 3e-3         # rad (619 arcsec): reaches the slow speed and takes up any gap and wind-up
 HOLD = 0.3              # s
 READ_WINDOW = 0.02      # s
+
+
+#: ``status`` of a run whose table reached every target within the final approach.
+OK = "ok"
+#: ``status`` of a run whose table stopped farther from a target than the final approach (:func:`run_status`).
+JAMMED = "jammed"
+
+
+def run_status(misses_arcsec, approach: float = APPROACH) -> dict:
+    """``status``, ``largest_miss_arcsec`` and ``jam_limit_arcsec`` of a run from its read offsets [arcsec].
+
+    The run is :data:`JAMMED` when any read position lies farther from its
+    target than the final approach distance ``approach`` [rad]: the table
+    never reached the start of its slow final move to that target.
+    """
+    largest = float(np.max(np.abs(np.asarray(misses_arcsec, dtype=float)), initial=0.0))
+    limit = approach * ARCSEC_PER_RAD
+    return {"status": JAMMED if not largest <= limit else OK, "largest_miss_arcsec": largest,
+            "jam_limit_arcsec": limit}
 
 
 def _positioning(target: float, side: int, approach: float, hold: float) -> list[tuple]:
@@ -49,6 +74,7 @@ def lost_motion(master, config: LoopConfig, positions, repeats: int = 3, approac
     after approaches from the + side (coming down) minus the mean after
     approaches from the - side (coming up); the experiment's value is the mean
     over positions.  A drive whose table lags the motor has a positive lost motion.
+    The result includes :func:`run_status`.
     """
     moves, labels = [(positions[0] - approach, 0.0, *FAST)], []  # from the table's rest at 0
     for p in positions:
@@ -67,7 +93,8 @@ def lost_motion(master, config: LoopConfig, positions, repeats: int = 3, approac
     per_pos = [float(np.mean(offsets["+"][i]) - np.mean(offsets["-"][i])) for i in range(len(positions))]
     return {"positions_deg": [math.degrees(p) for p in positions], "repeats": repeats,
             "offsets_plus_side_arcsec": offsets["+"], "offsets_minus_side_arcsec": offsets["-"],
-            "lost_motion_per_position_arcsec": per_pos, "lost_motion_arcsec": float(np.mean(per_pos))}, record
+            "lost_motion_per_position_arcsec": per_pos, "lost_motion_arcsec": float(np.mean(per_pos)),
+            **run_status(offsets["+"] + offsets["-"], approach)}, record
 
 
 def iso230_test(master, config: LoopConfig, targets, runs: int = 5, overrun: float = math.radians(3.0),
@@ -78,8 +105,8 @@ def iso230_test(master, config: LoopConfig, targets, runs: int = 5, overrun: flo
     Up passes approach every target from below in increasing order, overrun
     past the last one, then the down pass approaches them from above in
     decreasing order and overruns below the first.  Returns the evaluation of
-    :func:`harness.metrics.iso230.evaluate` (arcsec) with the raw deviations, and the
-    co-simulation record.
+    :func:`harness.metrics.iso230.evaluate` (arcsec) with the raw deviations and
+    :func:`run_status`, and the co-simulation record.
     """
     targets = np.sort(np.asarray(targets, dtype=float))
     start = targets[0] - overrun
@@ -105,4 +132,5 @@ def iso230_test(master, config: LoopConfig, targets, runs: int = 5, overrun: flo
     result = {"targets_deg": np.degrees(targets).tolist(), "runs": runs,
               "deviations_up_arcsec": dev["up"].tolist(), "deviations_down_arcsec": dev["down"].tolist()}
     result.update({k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in metrics.items()})
+    result.update(run_status([dev["up"], dev["down"]], approach))
     return result, record

@@ -230,6 +230,27 @@ def test_matrix_figure_stays_readable_with_16_drives_and_a_failed_cell():
     assert len([p for p in ax.patches if p.get_gid()]) == len(rows) - 1
 
 
+def test_matrix_figure_marks_jammed_and_diverged_cells_and_explains_the_marks():
+    jammed = _row("ebias-b20", "semi", -26.8, iso_A_arcsec=None, iso_B_arcsec=None, iso_R_arcsec=None,
+                  status="jammed", raw_figures={"iso_A_arcsec": 2093304.85},
+                  experiment_status={"lost_motion": "ok", "reversal": "ok", "iso230": "jammed"})
+    div = _row("double-b0", "full", -4.0, reversal_spike_arcsec=None, status="diverged",
+               experiment_status={"lost_motion": "ok", "reversal": "diverged", "iso230": "ok"})
+    fig = plots.matrix_figure([_row("double", "semi", -4.1), jammed, div])
+    panels = {a.get_xlabel(): a for a in fig.axes}
+    iso_a = panels["ISO 230-2 A [arcsec]"]
+    assert [t.get_text() for t in iso_a.texts if t.get_gid() == "ebias-b20/semi/jammed"] == [" jammed"]
+    assert not [p for p in iso_a.patches if p.get_gid() == "ebias-b20/semi"]  # no bar for a figure that is no measurement
+    assert iso_a.get_xlim()[1] < 1e4  # the raw 2e6 arcsec does not stretch the axis
+    assert _bar(fig, "ebias-b20/semi", 0).get_width() == pytest.approx(-26.8)  # its lost motion is a measurement
+    spike = next(a for label, a in panels.items() if "spike" in label)
+    assert [t.get_text() for t in spike.texts if t.get_gid() == "double-b0/full/diverged"] == [" diverged"]
+    (note,) = [t for t in fig.texts if t.get_gid() == "marks"]
+    assert note.get_text().splitlines()[0].startswith("jammed: the table stopped farther from a target")
+    assert note.get_text().splitlines()[1].startswith("diverged: the FMU refused a step")
+    assert not [t for t in plots.matrix_figure([_row("double", "semi", 1.0)]).texts if t.get_gid() == "marks"]
+
+
 # --- preload, limit-cycle map and the PNG writers --------------------------------------------------------
 
 

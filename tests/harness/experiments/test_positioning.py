@@ -76,3 +76,27 @@ def test_reference_starts_at_the_table_rest_without_a_jump(master, experiment):
     assert ref[0] == 0.0
     # the fastest move (3 rad/s, 10 rad/s^2) changes the reference by at most v dt per 1 ms step
     assert np.max(np.abs(np.diff(ref))) <= 3.0 * config.step * (1 + 1e-9)
+
+
+def test_run_status_marks_a_table_that_never_began_its_final_approach():
+    """The jam criterion: a read farther from its target than the final approach (3 mrad = 618.79 arcsec)."""
+    from harness.experiments.positioning import APPROACH, JAMMED, run_status
+
+    limit = APPROACH * ARCSEC
+    assert limit == pytest.approx(618.79, abs=0.01)  # 3e-3 rad x 206264.8 arcsec/rad
+    assert run_status([[1.0, -2.0], [limit, 0.0]]) == {"status": "ok", "largest_miss_arcsec": limit,
+                                                        "jam_limit_arcsec": limit}
+    assert run_status([[1.0], [-1.001 * limit]])["status"] == JAMMED
+    assert run_status([[float("nan")]])["status"] == JAMMED  # a read that is not a number is no position
+    assert run_status([[700.0]], approach=4e-3)["status"] == "ok"  # the limit is the run's own approach
+
+
+def test_a_table_held_by_its_bearing_is_jammed_and_a_free_one_is_not(master):
+    """Lost motion at 10 deg with a breakaway torque no motor can overcome: the table stays at 0 (36000 arcsec)."""
+    config = make_config("single-b5", "semi", step=1e-3)
+    free, _ = lost_motion(master, config, [math.radians(10.0)], repeats=1)
+    assert free["status"] == "ok" and free["largest_miss_arcsec"] < 100.0
+    config.plant.update({"table.coulombTorque": 1e6, "table.staticTorque": 1e6})
+    held, _ = lost_motion(master, config, [math.radians(10.0)], repeats=1)
+    assert held["status"] == "jammed"
+    assert held["largest_miss_arcsec"] == pytest.approx(36000.0, rel=0.01)
