@@ -26,6 +26,8 @@ from harness.servo.defaults import DEFAULT_CONTROLLER, LOOPS
 PROG = "python -m harness"
 #: The console script's name (pyproject.toml, ``[project.scripts]``).
 SCRIPT = "double-worm-drive"
+#: The paper whose mechanism and dynamic study the project reproduces.
+PAPER_TITLE = "Nonlinear Dynamic Characteristics of a Double Worm Gear Anti-Backlash Drive Mechanism"
 #: Exit code after Ctrl-C (128 + SIGINT, as a shell reports it).
 INTERRUPTED = 130
 
@@ -371,7 +373,9 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     tun.add_argument("--resume", action="store_true", help="skip cases already in the output's sweep.jsonl files")
 
     pap = command("paper", "the paper's dynamic study regenerated, with Floquet, Lyapunov and rattle analysis "
-                           "(minutes; --reduced: seconds)", commands.cmd_paper, fmu=False)
+                           "(minutes; --reduced: seconds)", commands.cmd_paper, fmu=False,
+                  details=f'The paper: "{PAPER_TITLE}". This regenerates its Table 1, Figs. 4-6 and Tables 3 and 4 '
+                          "(eq. 10) with a verdict on each (docs/paper-reproduction.md).")
     pap.add_argument("--reduced", action="store_true", help="coarse grids; the test runs this")
     return parser
 

@@ -1,5 +1,8 @@
 """Physics of the double worm-gear anti-backlash rotary-table drive (standard library only).
 
+The mechanism and the gear-mesh model (eqs. 1-3, 8) follow "Nonlinear Dynamic Characteristics of a Double Worm Gear Anti-Backlash Drive Mechanism"
+("the paper"); docs/model.md lists each deviation from it.
+
 The package is the readable, executable specification of the plant that the
 FMUs run, and the model the harness designs and checks against:
 

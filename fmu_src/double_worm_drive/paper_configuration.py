@@ -1,5 +1,7 @@
 """The paper's single-mesh configuration of the model, its dimensionless parameters and start state.
 
+The paper: "Nonlinear Dynamic Characteristics of a Double Worm Gear Anti-Backlash Drive Mechanism".
+
 Paper section 2.3 and Table 1: zeta = c / (2 m_e omega_0), k_a = k_n / k_m,
 Omega = omega_e / omega_0, f0 = F_m / (m_e l omega_0^2), f_a = eps_1 / l, with
 omega_0 = sqrt(k_m / m_e), m_e = I1 I2 / (I1 r2^2 + I2 r1^2) and F_m = T1 / r1.

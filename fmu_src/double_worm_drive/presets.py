@@ -1,5 +1,7 @@
 """Named presets of the quantities that the paper and ISO 6336-1 disagree on.
 
+The paper: "Nonlinear Dynamic Characteristics of a Double Worm Gear Anti-Backlash Drive Mechanism" (its Table 2).
+
 Each preset maps the full, validated parameter dict to the gear radii used
 along the line of action, the mean mesh stiffness, the stiffness
 fluctuation ratio k_n/k_m and the static-transmission-error (STE)

@@ -191,7 +191,7 @@ def _documentation_folder(target: Path) -> Path:
             "co-simulation: two worm chains preloaded onto opposite flanks of one table gear, as a lumped "
             "torsional model with mesh stiffness variation, static transmission error, backlash, worm "
             "friction and preload. SI units throughout. The equations, presets and deviations from the "
-            "paper are in the project's docs/model.md, and how to run the FMU in other tools in "
+            "paper (Nonlinear Dynamic Characteristics of a Double Worm Gear Anti-Backlash Drive Mechanism) are in the project's docs/model.md, and how to run the FMU in other tools in "
             "docs/using-the-fmu.md. This FMU needs a CPython 3 interpreter in the host process "
             "(pythonfmu).</p><table border='1'><tr><th>name</th><th>causality</th><th>unit</th>"
             "<th>default</th><th>range</th><th>meaning</th></tr>" + "".join(rows) + "</table></body></html>")

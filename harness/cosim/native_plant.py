@@ -274,7 +274,7 @@ def plant_documentation() -> str:
             "fmi2ExitInitializationMode, and every communication step is integrated with classical RK4 in whole "
             "internal steps; results are bit for bit those of the pythonfmu build of this FMU with "
             "solver.kernel = 'compiled' and of the pure Python model. The equations, presets and deviations from "
-            "the paper are in the project's docs/model.md. The C sources (with their generated headers) are in "
+            "the paper (Nonlinear Dynamic Characteristics of a Double Worm Gear Anti-Backlash Drive Mechanism) are in the project's docs/model.md. The C sources (with their generated headers) are in "
             "sources/: rebuild them with any C99 compiler against the FMI 2.0 headers, with -ffp-contract=off "
             "and without -ffast-math, and link -lm.</p><p>Differences from the pythonfmu build:</p><ul>"
             + deviations + "</ul><table border='1'><tr><th>value reference</th><th>name</th><th>causality</th>"

@@ -1,1 +1,5 @@
-"""The paper's nonlinear-dynamics study: the eq. (10) oscillator, Floquet, steady-state classification, bifurcation, tables, report, plots."""
+"""The nonlinear-dynamics study of the paper, "Nonlinear Dynamic Characteristics of a Double Worm Gear Anti-Backlash Drive Mechanism", regenerated.
+
+Its eq. (10) oscillator, Floquet analysis, steady-state classification, bifurcation, tables, report and plots
+(Table 1, Figs. 4-6, Tables 3 and 4; docs/paper-reproduction.md).
+"""

@@ -1,5 +1,7 @@
 """The dimensionless single-mesh gear oscillator of the paper's eq. (10), generalised.
 
+The paper: "Nonlinear Dynamic Characteristics of a Double Worm Gear Anti-Backlash Drive Mechanism".
+
     x'' + 2 zeta x' + k(tau) f(x) = f0 + F(tau)
 
     k(tau) = 1 + sum_n k_n cos(n Omega tau + phi_k,n)          (mesh stiffness / k_m)

@@ -1,5 +1,7 @@
 """The paper's dynamic study (sections 2.3-4) regenerated, and the nonlinear-dynamics checks that go past it.
 
+The paper: "Nonlinear Dynamic Characteristics of a Double Worm Gear Anti-Backlash Drive Mechanism".
+
 Every function returns plain data (dicts of floats, lists and arrays); the
 figures are drawn by :mod:`harness.paper_plots` and the whole job is
 :func:`run` (CLI ``python -m harness paper``).  Metric definitions:

@@ -1,5 +1,8 @@
 /* drive_kernel.c: compiled stepping of the double worm-gear anti-backlash drive.
  *
+ * "The paper" below is "Nonlinear Dynamic Characteristics of a Double Worm Gear Anti-Backlash Drive
+ * Mechanism" (docs/model.md maps its equations onto this model).
+ *
  * This file follows friction.py, elements.py, equations.py and
  * integrator.py of the double_worm_drive package line for line and must
  * change with them.  The pure-Python model is the specification; this
