@@ -10,7 +10,8 @@ Not a test; numbers vary by machine.  One command measures, in this order:
    writing to a temporary folder: ``build`` first (its FMUs serve the other
    jobs), then the demo and each experiment with its CLI defaults, the full
    comparison matrix, the worked tuning example of docs/tuning.md, the paper
-   study, and the test suite of the README's second command;
+   study, the test suite of the README's second command, and a build and a
+   ``reversal`` without a C compiler (the Python kernel's cost in a job);
 3. the **micro-benchmarks** (``bench_kernel.py``, ``bench_plant.py``,
    ``bench_native.py``, ``bench_sweep.py``), whose printed tables are kept
    word for word.
@@ -55,7 +56,13 @@ JOBS = {
     "paper-reduced": ("coarse grids", ["-m", "harness", "paper", "--reduced", "--out", "{out}"]),
     "paper": ("the full study", ["-m", "harness", "paper", "--out", "{out}"]),
     "suite": ("the test suite on 2 workers", ["-m", "pytest", "-q", "-n", "2", "--dist", "loadfile", "-p", "no:cacheprovider"]),
+    "build-without-cc": ("no C compiler (`CC` names none): the pythonfmu FMUs, Python kernel; exit 2 at the native ones",
+                         ["-m", "harness", "build", "--out", "{out}"], {"CC": "/nonexistent/cc"}),
+    "reversal-python-kernel": ("`reversal` on that FMU (the Python kernel)",
+                               ["-m", "harness", "reversal", "--fmu", "{nocc_fmu}", "--out", "{out}"]),
 }
+#: Jobs that need another job's output first.
+NEEDS = {"reversal-python-kernel": "build-without-cc"}
 #: name -> the micro-benchmark's command after ``python`` (run from the repository root).
 BENCHES = {
     "kernel": ["bench/bench_kernel.py"],
@@ -134,10 +141,11 @@ def shown(command: list[str]) -> str:
     return " ".join(words)
 
 
-def run(command: list[str], log: Path) -> tuple[float, int]:
+def run(command: list[str], log: Path, env: dict | None = None) -> tuple[float, int]:
     """Wall time [s] and exit code of ``python <command>`` from the repository root; output to ``log``."""
     t0 = time.perf_counter()
-    done = subprocess.run([sys.executable, *command], cwd=ROOT, capture_output=True, text=True)
+    done = subprocess.run([sys.executable, *command], cwd=ROOT, capture_output=True, text=True,
+                          env={**os.environ, **(env or {})})
     wall = time.perf_counter() - t0
     log.write_text(f"$ python {' '.join(command)}\n{done.stdout}\n{done.stderr}")
     return wall, done.returncode
@@ -185,20 +193,23 @@ def main(argv=None) -> int:
     if unknown:
         parser.error(f"unknown names {', '.join(unknown)}; choose from {', '.join(names)}")
     chosen = [n for n in names if n in chosen and n not in skip and n != "build"]
+    chosen = [n for n in names if n in chosen or n in {NEEDS.get(c) for c in chosen}]
     args.out.mkdir(parents=True, exist_ok=True)
     record = {"machine": machine(), "jobs": [], "benches": {}}
     with tempfile.TemporaryDirectory(prefix="timings-") as tmp, LoadSampler() as sampler:
         tmp = Path(tmp)
         record["reference_s"] = reference_workload()
         for name in ["build", *chosen]:
-            what, template = JOBS[name] if name in JOBS else (None, BENCHES[name])
+            what, template, *env = JOBS[name] if name in JOBS else (None, BENCHES[name])
             out = tmp / name
-            command = _fill(template, fmu=str(tmp / "build" / "DoubleWormDrive.fmu"), out=str(out))
-            wall, code = run(command, args.out / f"{name}.log")
+            command = _fill(template, fmu=str(tmp / "build" / "DoubleWormDrive.fmu"), out=str(out),
+                            nocc_fmu=str(tmp / "build-without-cc" / "DoubleWormDrive.fmu"))
+            wall, code = run(command, args.out / f"{name}.log", *env)
             print(f"{name}: {duration(wall)} (exit {code})", file=sys.stderr, flush=True)
             if name in JOBS:
-                record["jobs"].append({"name": name, "what": what, "command": shown(command), "wall_s": wall,
-                                       "returncode": code})
+                record["jobs"].append({"name": name, "what": what, "wall_s": wall, "returncode": code,
+                                       "command": " ".join(f"{k}={v}" for k, v in (env[0] if env else {}).items())
+                                                  + (" " if env else "") + shown(command)})
             else:
                 record["benches"][name] = {"command": shown(command), "wall_s": wall, "returncode": code,
                                            "output": (args.out / f"{name}.log").read_text().split("\n", 1)[1]}
@@ -207,7 +218,8 @@ def main(argv=None) -> int:
     (args.out / "timings.json").write_text(json.dumps(record, indent=2))
     (args.out / "timings.md").write_text(text + "\n")
     print(text)
-    return 0 if all(j["returncode"] in (0, 1) for j in record["jobs"]) else 1
+    expected = {"build-without-cc": 2}  # it stops at the native FMUs, as it should without a compiler
+    return 0 if all(j["returncode"] in (0, 1, expected.get(j["name"], 1)) for j in record["jobs"]) else 1
 
 
 if __name__ == "__main__":
