@@ -55,7 +55,7 @@ class DriveModel:
         Start from the preloaded assembly equilibrium (mode 1) instead of the
         undeformed state.
     kernel : compiled.KernelLibrary or None
-        Step with the compiled C kernel (bit-identical, about 50 times faster)
+        Step with the compiled C kernel (bit-identical, much faster)
         instead of the Python functions of :mod:`.equations` and
         :mod:`.integrator`; default :attr:`default_kernel` (None: Python).
 

@@ -196,7 +196,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
                    "A step above RK4's stability limit 2 sqrt(2) / omega_max is refused at initialization."),
     _p("solver.kernel", "String", "auto", choices=("auto", "compiled", "python"),
        description="Stepping kernel: 'compiled' the C kernel shipped in the FMU (bit-identical to the Python "
-                   "model, about 50 times faster; an initialization error if it does not load), 'python' the "
+                   "model and much faster; an initialization error if it does not load), 'python' the "
                    "Python model, 'auto' compiled if it loads, else Python with a warning saying why."),
 )
 
