@@ -146,7 +146,8 @@ def cmd_lost_motion(args) -> int:
         m, c, args.positions, repeats=args.repeats, progress=p))
     write_json(out / "lost-motion.json", payload)
     lost_motion_plot(result, out / "lost-motion.png", f"{args.drive}, {args.loop}-closed loop: "
-                                                      f"lost motion {result['lost_motion_arcsec']:.3f} arcsec")
+                                                      f"lost motion {result['lost_motion_arcsec']:.3f} arcsec"
+                     + (f" ({result['status']}: not a measurement)" if result["status"] != "ok" else ""))
     print(f"{args.drive} {args.loop}-closed: lost motion {result['lost_motion_arcsec']:.3f} arcsec "
           f"({out / 'lost-motion.json'})")
     print_jam(result)
@@ -170,7 +171,7 @@ def cmd_iso230(args) -> int:
         m, c, targets, runs=args.runs, progress=p))
     write_json(out / "iso230.json", payload)
     iso230_plot(result, out / "iso230.png", f"ISO 230-2, {args.drive}, {args.loop}-closed loop"
-                + (f" ({result['status']})" if result["status"] != "ok" else ""))
+                + (f" ({result['status']}: not a measurement)" if result["status"] != "ok" else ""))
     print(f"{args.drive} {args.loop}-closed ISO 230-2 [arcsec]: A {result['A']:.3f}  E {result['E']:.3f}  "
           f"M {result['M']:.3f}  R {result['R']:.3f}  B {result['B']:.3f} ({out / 'iso230.json'})")
     print_jam(result)

@@ -101,3 +101,13 @@ def test_a_refused_configuration_leaves_no_folder_and_an_unwritable_one_fails_fi
     blocked.write_text("")
     assert main(["lost-motion", "--fmu", str(plant_fmu), "--out", str(blocked / "x")]) == 2
     assert "cannot write to output folder" in capsys.readouterr().err
+
+
+def test_a_jammed_positioning_run_says_so_and_an_ok_one_is_silent(capsys):
+    from harness.commands import print_jam
+
+    print_jam({"status": "ok", "largest_miss_arcsec": 3.0, "jam_limit_arcsec": 618.8})
+    assert capsys.readouterr().out == ""
+    print_jam({"status": "jammed", "largest_miss_arcsec": 1175000.0, "jam_limit_arcsec": 618.8})
+    assert capsys.readouterr().out == ("jammed: the table stopped 1175000 arcsec from a target, beyond the 619 arcsec "
+                                       "final approach; the figures are not positioning errors\n")
