@@ -21,7 +21,8 @@ whole run.  The Markdown table is printed and written with the JSON record and
 each job's output to ``--out`` (default ``results/timings/``).
 
 Usage: python bench/timings.py [--out DIR] [--skip NAME,...] [--only NAME,...]
-(names: ``python bench/timings.py --list``).
+(names: ``python bench/timings.py --list``); ``--render DIR/timings.json`` prints
+the table of an earlier run again.
 """
 from __future__ import annotations
 
@@ -63,6 +64,8 @@ JOBS = {
 }
 #: Jobs that need another job's output first.
 NEEDS = {"reversal-python-kernel": "build-without-cc"}
+#: What the table shows of a job's own ``--out`` / ``--fmu`` (others are left out: they are the run's temp folders).
+SHOWN_OPTIONS = {"build-without-cc": " --out nocc", "reversal-python-kernel": " --fmu nocc/DoubleWormDrive.fmu"}
 #: name -> the micro-benchmark's command after ``python`` (run from the repository root).
 BENCHES = {
     "kernel": ["bench/bench_kernel.py"],
@@ -183,7 +186,11 @@ def main(argv=None) -> int:
     parser.add_argument("--skip", default="", help="comma-separated names to leave out")
     parser.add_argument("--only", default="", help="comma-separated names to run (build always runs)")
     parser.add_argument("--list", action="store_true", help="list the names and exit")
+    parser.add_argument("--render", type=Path, default=None, help="print the table of a timings.json and exit")
     args = parser.parse_args(argv)
+    if args.render is not None:
+        print(markdown(json.loads(args.render.read_text())))
+        return 0
     if args.list:
         print("\n".join(f"{n}: {JOBS[n][0]}" if n in JOBS else f"{n}: python {' '.join(BENCHES[n])}" for n in names))
         return 0
@@ -209,7 +216,8 @@ def main(argv=None) -> int:
             if name in JOBS:
                 record["jobs"].append({"name": name, "what": what, "wall_s": wall, "returncode": code,
                                        "command": " ".join(f"{k}={v}" for k, v in (env[0] if env else {}).items())
-                                                  + (" " if env else "") + shown(command)})
+                                                  + (" " if env else "") + shown(command)
+                                                  + SHOWN_OPTIONS.get(name, "")})
             else:
                 record["benches"][name] = {"command": shown(command), "wall_s": wall, "returncode": code,
                                            "output": (args.out / f"{name}.log").read_text().split("\n", 1)[1]}
