@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from harness.experiments.matrix import DIVERGED, MARK_NOTES, diverged_status
+
 #: Columns that differ between runs of the same case (wall times, worker identity).
 RUNTIME_COLUMNS = ("runtime_s", "dostep_s", "worker")
 
@@ -99,4 +101,14 @@ def limit_cycle_rows(maps: list[dict]) -> list[str]:
                      f"({s['limit_cycles_in_stable_region']}) | {s['min_amplitude_stable_arcsec']:.3g} arcsec | "
                      f"{bw(s['max_bandwidth_stable_rad_s'])} | {bw(s['max_bandwidth_without_limit_cycle_rad_s'])} | "
                      f"{bw(s['max_bandwidth_with_margins_without_limit_cycle_rad_s'])} |")
+    notes = [f"{m['design']['drive']}: {n} point(s)" for m in maps if (n := _diverged_points(m))]
+    if notes:
+        lines += ["", f"diverged ({'; '.join(notes)}): {MARK_NOTES[DIVERGED]}. Those points are not "
+                      "measurements; the map leaves them blank and marks them."]
     return lines
+
+
+def _diverged_points(m: dict) -> int:
+    """Points of a limit-cycle map whose FMU refused a step with its divergence guard."""
+    table = m.get("table")
+    return 0 if table is None else int(sum(diverged_status(s) for s in table["status"]))

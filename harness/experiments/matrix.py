@@ -71,11 +71,20 @@ MARK_NOTES = {
 }
 
 
+#: What the plant FMUs log when their divergence guard refuses a step (``integrator.divergence_message``).
+DIVERGENCE_LOG = "state diverged within the step"
+
+
 def diverged(exc: BaseException) -> bool:
     """True if ``exc`` is the FMU refusing a communication step with its divergence guard."""
     if not isinstance(exc, SimulationError) or exc.step is None:
         return False
-    return "diverged" in " ".join([str(exc), *exc.messages])
+    return diverged_status(" ".join([str(exc), *exc.messages]))
+
+
+def diverged_status(text: str) -> bool:
+    """True if a row's ``status`` (or an error text) reports a step refused by the divergence guard."""
+    return str(text) == DIVERGED or DIVERGENCE_LOG in str(text)
 
 
 def finished(row: dict) -> bool:

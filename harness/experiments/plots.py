@@ -501,6 +501,15 @@ def _map_grid(r: dict, metric: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     return z, stable, cyc
 
 
+def map_marks(r: dict) -> dict:
+    """``{(i, j): "diverged" | "failed"}``: the map's cells that are not measurements (grid as :func:`_map_grid`)."""
+    from harness.experiments.matrix import DIVERGED, diverged_status
+
+    n_ki = len(r["ki_scales"])
+    return {(n % n_ki, n // n_ki): DIVERGED if diverged_status(row["status"]) else "failed"
+            for n, (_, row) in enumerate(r["table"].iterrows()) if row["status"] != "ok"}
+
+
 def _stability_boundary(ax, stable: np.ndarray) -> None:
     """Cyan cell edges between linearly stable and unstable grid cells."""
     ni, nj = stable.shape
@@ -528,6 +537,9 @@ def _map_panel(fig, ax, r: dict, metric: str, norm) -> None:
     _stability_boundary(ax, stable)
     for i, j in zip(*np.nonzero(cyc)):
         ax.text(j + 0.5, i + 0.5, "\u00d7", ha="center", va="center", color="k", fontsize=16, path_effects=_OUTLINE)
+    for (i, j), mark in map_marks(r).items():  # blank in the colours: say why
+        ax.text(j + 0.5, i + 0.5, mark, ha="center", va="center", color="k", fontsize=7, path_effects=_OUTLINE,
+                gid=f"mark/{mark}")
     if 1.0 in sp and 1.0 in si:
         ax.plot(sp.index(1.0) + 0.5, si.index(1.0) + 0.5, "o", mfc="none", mec="c", mew=2, ms=16)
     d = r["design"]
@@ -549,8 +561,11 @@ def limit_cycle_figure(results: list[dict], metric: str = "m.rest_amplitude_arcs
     ``results``: :func:`harness.campaigns.tuning.limit_cycle_map` outputs.  Cells the
     linear model calls unstable are hatched and bounded by a cyan line; cells
     with a detected limit cycle (column ``limit_cycle``) carry a cross; the
-    linear design (scales 1, 1) is ringed.  Amplitudes below 1e-3 arcsec take the lowest colour.
+    linear design (scales 1, 1) is ringed; a cell that is not a measurement
+    reads 'diverged' or 'failed' (:func:`map_marks`), with a legend note.  Amplitudes below 1e-3 arcsec take the lowest colour.
     """
+    from harness.experiments.matrix import DIVERGED, MARK_NOTES
+
     vmax = max(float(np.nanmax(np.abs(r["table"][metric].astype(float)))) for r in results)
     norm = matplotlib.colors.LogNorm(vmin=1e-3, vmax=max(vmax, 1e-2) if np.isfinite(vmax) else 1.0)
     fig, axes = plt.subplots(1, len(results), figsize=(5.6 * len(results), 4.8), squeeze=False, layout="constrained")
@@ -563,6 +578,9 @@ def limit_cycle_figure(results: list[dict], metric: str = "m.rest_amplitude_arcs
                plt.Line2D([], [], ls="", marker="o", mfc="none", mec="c", mew=2, ms=10)]
     labels = [f"limit cycle in co-simulation (> {thr:g}{ARCSEC})", "linear model unstable",
               "linear stability boundary", "linear design"]
+    if any(DIVERGED in map_marks(r).values() for r in results):
+        handles.append(plt.Line2D([], [], ls=""))
+        labels.append(f"{DIVERGED}: {MARK_NOTES[DIVERGED]}")
     fig.legend(handles, labels, loc="outside lower center", ncol=2, fontsize=8, frameon=False)
     return fig
 

@@ -291,6 +291,20 @@ def test_limit_cycle_map_hatches_unstable_cells_and_crosses_limit_cycles():
     assert "1/s" in ax.get_xlabel() and "N\u00b7m/rad" in ax.get_ylabel()
 
 
+def test_limit_cycle_map_marks_points_that_diverged_or_failed():
+    r = _map_result()
+    r["table"].loc[8, "status"] = ("error: SimulationError: FMU call failed at step 40 (t = 0.04 s): fmi2DoStep "
+                                   "failed; FMU log: [error] state diverged within the step (internal step 1e-05 s)")
+    r["table"].loc[0, "status"] = "error: RuntimeError: no FMU instance on this worker"
+    assert plots.map_marks(r) == {(2, 2): "diverged", (0, 0): "failed"}  # kv x2 / ki_v x4, kv x0.5 / ki_v x0
+    fig = plots.limit_cycle_figure([r])
+    marks = sorted((t.get_text(), t.get_position()) for t in fig.axes[0].texts if (t.get_gid() or "").startswith("mark/"))
+    assert marks == [("diverged", (2.5, 2.5)), ("failed", (0.5, 0.5))]
+    legend = " ".join(t.get_text() for t in fig.legends[0].get_texts())
+    assert "diverged: the FMU refused a step with its divergence guard" in legend
+    assert "diverged:" not in " ".join(t.get_text() for t in plots.limit_cycle_figure([_map_result()]).legends[0].get_texts())
+
+
 def test_plot_writers_write_pngs(tmp_path):
     t, ref, table, rev = _reversal_run()
     written = [plots.reversal_plot(rev, t, ref, table, tmp_path / "reversal.png"),
