@@ -146,3 +146,14 @@ def test_any_other_failure_stays_an_error_row(plant_fmu, monkeypatch):
     with Master(plant_fmu) as master:
         row = measure_cell(master, "single-b0", "semi", TINY)
     assert row["status"].startswith("error: FMU call failed at step 3") and not finished(row)
+
+
+def test_the_divergence_text_is_what_the_plant_logs():
+    """matrix.DIVERGENCE_LOG starts every divergence message of the model (the C FMU logs it word for word)."""
+    from double_worm_drive.integrator import divergence_message
+    from harness.experiments.matrix import DIVERGENCE_LOG, diverged_status
+
+    for unbalanced in (False, True):
+        assert divergence_message(1e-5, 1e4, unbalanced).startswith(DIVERGENCE_LOG)
+        assert diverged_status("error: SimulationError: ...; FMU log: [error] " + divergence_message(1e-5, 1e4, unbalanced))
+    assert diverged_status("diverged") and not diverged_status("ok") and not diverged_status("error: bad input")
