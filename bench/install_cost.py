@@ -3,7 +3,7 @@
 Not a test.  Two parts, each printed as one line per item:
 
 1. for each Debian package named on the command line (default: ``gcc``, the
-   win64 cross-compiler ``gcc-mingw-w64-x86-64-win32`` and ``wine64``), the
+   win64 cross-compiler ``gcc-mingw-w64-x86-64`` and ``wine64``), the
    packages of its dependency closure (``apt-cache depends --recurse``,
    without recommends or suggests) that are not in Debian's required or
    important set, with their download and installed sizes from
@@ -25,7 +25,7 @@ import shutil
 import subprocess
 import sys
 
-DEFAULT_PACKAGES = ("gcc", "gcc-mingw-w64-x86-64-win32", "wine64")
+DEFAULT_PACKAGES = ("gcc", "gcc-mingw-w64-x86-64", "wine64")
 
 
 def _apt(*args: str) -> str:
