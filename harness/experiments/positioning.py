@@ -7,6 +7,12 @@ approached in two stages: a fast move to ``approach`` short of the target
 whose deceleration (``SLOW`` a_max x table inertia = 0.9 N.m) stays below the
 table's friction torque, so the table comes to rest on the flank that drove
 it; then a hold, at whose end the position is read (mean of the last 20 ms).
+
+A run whose table comes to rest farther from a target than ``approach``
+(:data:`APPROACH`, 619 arcsec) never reached the start of its final move: the
+drive is **jammed** (the table did not follow the commanded traverse while
+every FMU step was accepted), and the run's ``status`` says so
+(:func:`run_status`).  Its figures are then not positioning errors.
 """
 from __future__ import annotations
 
@@ -24,7 +30,7 @@ from harness.units import ARCSEC_PER_RAD
 
 FAST = (3.0, 10.0)      # rad/s, rad/s^2: rapid traverse of a rotary table (29 r/min)
 SLOW = (8e-3, 0.02)     # final approach: worm sliding 0.055 m/s (5.5 x Stribeck), table 8 x Stribeck
-APPROACH = 3e-3         # rad (206 arcsec): reaches the slow speed and takes up any gap and wind-up
+APPROACH = 3e-3         # rad (619 arcsec): reaches the slow speed and takes up any gap and wind-up
 HOLD = 0.3              # s
 READ_WINDOW = 0.02      # s
 #: Dwell window [s] at the end of each hold over which the standstill hunting (peak-to-peak) is taken.
@@ -45,6 +51,25 @@ def servo_report(record: np.ndarray, config: LoopConfig, read_times) -> dict:
             "motor_ratings_Nm": {"peak": MOTOR_PEAK_TORQUE, "rms": MOTOR_RMS_TORQUE},
             "standstill_hunting_window_s": HUNTING_WINDOW,
             "standstill_hunting_arcsec": hunting["max"], "standstill_hunting_per_dwell_arcsec": hunting["per_dwell"]}
+
+
+#: ``status`` of a run whose table reached every target within the final approach.
+OK = "ok"
+#: ``status`` of a run whose table stopped farther from a target than the final approach (:func:`run_status`).
+JAMMED = "jammed"
+
+
+def run_status(misses_arcsec, approach: float = APPROACH) -> dict:
+    """``status``, ``largest_miss_arcsec`` and ``jam_limit_arcsec`` of a run from its read offsets [arcsec].
+
+    The run is :data:`JAMMED` when any read position lies farther from its
+    target than the final approach distance ``approach`` [rad]: the table
+    never reached the start of its slow final move to that target.
+    """
+    largest = float(np.max(np.abs(np.asarray(misses_arcsec, dtype=float)), initial=0.0))
+    limit = approach * ARCSEC_PER_RAD
+    return {"status": JAMMED if not largest <= limit else OK, "largest_miss_arcsec": largest,
+            "jam_limit_arcsec": limit}
 
 
 def _positioning(target: float, side: int, approach: float, hold: float) -> list[tuple]:
@@ -93,6 +118,7 @@ def lost_motion(master, config: LoopConfig, positions, repeats: int = 3, approac
     after approaches from the + side (coming down) minus the mean after
     approaches from the - side (coming up); the experiment's value is the mean
     over positions.  A drive whose table lags the motor has a positive lost motion.
+    The result includes :func:`run_status`.
     """
     moves, labels = [(positions[0] - approach, 0.0, *FAST)], []  # from the table's rest at 0
     for p in positions:
@@ -112,7 +138,7 @@ def lost_motion(master, config: LoopConfig, positions, repeats: int = 3, approac
     return {"positions_deg": [math.degrees(p) for p in positions], "repeats": repeats,
             "offsets_plus_side_arcsec": offsets["+"], "offsets_minus_side_arcsec": offsets["-"],
             "lost_motion_per_position_arcsec": per_pos, "lost_motion_arcsec": float(np.mean(per_pos)),
-            **servo_report(record, config, reads[2::2])}, record
+            **servo_report(record, config, reads[2::2]), **run_status(offsets["+"] + offsets["-"], approach)}, record
 
 
 def iso230_test(master, config: LoopConfig, targets, runs: int = 5, overrun: float = math.radians(3.0),
@@ -123,8 +149,8 @@ def iso230_test(master, config: LoopConfig, targets, runs: int = 5, overrun: flo
     Up passes approach every target from below in increasing order, overrun
     past the last one, then the down pass approaches them from above in
     decreasing order and overruns below the first.  Returns the evaluation of
-    :func:`harness.metrics.iso230.evaluate` (arcsec) with the raw deviations, and the
-    co-simulation record.
+    :func:`harness.metrics.iso230.evaluate` (arcsec) with the raw deviations and
+    :func:`run_status`, and the co-simulation record.
     """
     targets = np.sort(np.asarray(targets, dtype=float))
     start = targets[0] - overrun
@@ -151,4 +177,5 @@ def iso230_test(master, config: LoopConfig, targets, runs: int = 5, overrun: flo
               "deviations_up_arcsec": dev["up"].tolist(), "deviations_down_arcsec": dev["down"].tolist()}
     result.update({k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in metrics.items()})
     result.update(servo_report(record, config, read_times))
+    result.update(run_status([dev["up"], dev["down"]], approach))
     return result, record
