@@ -193,9 +193,10 @@ def cell_task(payload, master) -> dict:
 
 def cells_of(drives, loops, controllers) -> list[tuple[str, str, str]]:
     """The (drive, loop, controller) cells of a matrix, in that nesting order, without the combinations that
-    do not exist: backlash compensation (``-bc``) is offered semi-closed on the industrial servo only."""
+    do not exist: backlash compensation (``-bc``) is offered semi-closed on the industrial servo only
+    (a controller None is the loop's default)."""
     return [(d, lp, c) for d in drives for lp in loops for c in controllers
-            if d not in BACKLASH_COMPENSATED or (lp == "semi" and c == "industrial")]
+            if d not in BACKLASH_COMPENSATED or (lp == "semi" and default_controller(lp, c) == "industrial")]
 
 
 def compare(fmu: str | Path, drives=MATRIX_DRIVES, loops=LOOPS, scope: MatrixScope = FULL, jobs: int = 1,

@@ -79,6 +79,10 @@ def _digest() -> str:
 _LIBRARY = None
 
 
+class CompilerMissing(RuntimeError):
+    """No C compiler to build the servo's library: ``run_loop`` then steps the Python specification."""
+
+
 def library() -> ctypes.PyDLL:
     """The compiled servo library (built once per source digest into the temporary folder, then cached)."""
     global _LIBRARY
@@ -91,8 +95,13 @@ def library() -> ctypes.PyDLL:
     if not path.is_file():
         folder.mkdir(parents=True, exist_ok=True)
         partial = folder / f"build-{os.getpid()}.so"
-        compile_shared_library([NATIVE / name for name in SOURCES], partial, include_dirs=[NATIVE],
-                               extra_cflags=["-fvisibility=default"])
+        try:
+            compile_shared_library([NATIVE / name for name in SOURCES], partial, include_dirs=[NATIVE],
+                                   extra_cflags=["-fvisibility=default"])
+        except RuntimeError as exc:
+            if "not found" in str(exc):
+                raise CompilerMissing(str(exc)) from None
+            raise
         os.replace(partial, path)  # atomic: parallel workers may build at once
     # PyDLL keeps the interpreter lock during the call: a pythonfmu plant calls back into Python
     lib = ctypes.PyDLL(str(path))

@@ -93,9 +93,12 @@ def run_loop(master, config: LoopConfig, reference: Reference, stop_time: float,
     """
     if config.servo is not None:
         if config.compiled:
-            from harness.servo.compiled_servo import run_compiled
+            from harness.servo.compiled_servo import CompilerMissing, run_compiled
 
-            return run_compiled(master, config, reference, stop_time, load, progress)
+            try:
+                return run_compiled(master, config, reference, stop_time, load, progress)
+            except CompilerMissing as exc:
+                _warn_once(f"warning: the industrial servo steps in Python (about 10 times slower): {exc}")
         return _run_industrial(master, config, reference, stop_time, load, progress)
     controller = config.controller()
     if hasattr(config.law, "reset"):
@@ -128,6 +131,17 @@ def run_loop(master, config: LoopConfig, reference: Reference, stop_time: float,
 
     data = master.run(stop_time, config.step, inputs, parameters=config.plant, progress=progress)
     return rfn.append_fields(data, list(extra), [np.array(v) for v in extra.values()], usemask=False)
+
+
+_WARNED: set = set()
+
+
+def _warn_once(text: str) -> None:
+    if text not in _WARNED:
+        _WARNED.add(text)
+        import sys
+
+        sys.stderr.write(text + "\n")
 
 
 def _run_industrial(master, config: LoopConfig, reference: Reference, stop_time: float, load, progress) -> np.ndarray:

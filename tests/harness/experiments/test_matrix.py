@@ -157,3 +157,12 @@ def test_the_divergence_text_is_what_the_plant_logs():
         assert divergence_message(1e-5, 1e4, unbalanced).startswith(DIVERGENCE_LOG)
         assert diverged_status("error: SimulationError: ...; FMU log: [error] " + divergence_message(1e-5, 1e4, unbalanced))
     assert diverged_status("diverged") and not diverged_status("ok") and not diverged_status("error: bad input")
+
+
+def test_backlash_compensated_cells_exist_semi_closed_on_the_industrial_servo_only():
+    from harness.experiments.matrix import cells_of
+
+    cells = cells_of(["single-b20", "single-b20-bc"], ["semi", "full"], [None, "pid", "industrial"])
+    bc = [c for c in cells if c[0] == "single-b20-bc"]
+    assert bc == [("single-b20-bc", "semi", None), ("single-b20-bc", "semi", "industrial")]
+    assert len([c for c in cells if c[0] == "single-b20"]) == 6

@@ -110,3 +110,21 @@ def test_compiled_loop_gives_the_reference_paths_record_bit_for_bit(native_plant
     for name in reference.dtype.names:
         assert np.array_equal(reference[name].view(np.uint64), compiled[name].astype(float).view(np.uint64)), name
     assert np.ptp(reference["table.angle"]) > 1e-3  # the table moved
+
+
+def test_without_a_c_compiler_the_loop_steps_the_python_specification(native_plant, monkeypatch, capsys):
+    from harness.cosim.master import Master
+    from harness.servo import compiled_servo
+    from harness.servo.drives import make_config
+    from harness.servo.loop import _run_industrial, run_loop
+
+    def no_compiler():
+        raise compiled_servo.CompilerMissing("C compiler 'cc' not found (set $CC)")
+
+    monkeypatch.setattr(compiled_servo, "library", no_compiler)
+    config = make_config("single-b5", "semi")
+    with Master(native_plant) as master:
+        fallback = run_loop(master, config, lambda t: (1e-4, 0.0), 0.05)
+        reference = _run_industrial(master, config, lambda t: (1e-4, 0.0), 0.05, None, None)
+    assert "steps in Python" in capsys.readouterr().err
+    assert np.array_equal(fallback["table.angle"], reference["table.angle"])
