@@ -57,10 +57,13 @@ def test_conventional_semi_closed_iso230_reversal_value(master):
     assert max(result["s_up"] + result["s_down"]) < 0.01 * result["B"]
 
 
-def test_experiment_step_does_not_change_the_measured_lost_motion(master):
-    """EXPERIMENT_STEP (4e-5 s) against the plant's own accuracy rule (about 1e-5 s)."""
-    fast = lost_motion(master, make_config("single-b5", "semi", controller="pid"), [0.0], repeats=1)[0]
-    exact = lost_motion(master, make_config("single-b5", "semi", internal_step=0.0, controller="pid"), [0.0], repeats=1)[0]
+@pytest.mark.parametrize("drive, controller", [("single-b5", "pid"), ("single-b5", "industrial"),
+                                               ("double", "industrial")])
+def test_experiment_step_does_not_change_the_measured_lost_motion(master, drive, controller):
+    """EXPERIMENT_STEP (31.25 us) against the plant's own accuracy rule (about 1.1e-5 s), within 1 %."""
+    fast = lost_motion(master, make_config(drive, "semi", controller=controller), [0.0], repeats=1)[0]
+    exact = lost_motion(master, make_config(drive, "semi", internal_step=0.0, controller=controller), [0.0],
+                        repeats=1)[0]
     assert fast["lost_motion_arcsec"] == pytest.approx(exact["lost_motion_arcsec"], rel=0.01)
 
 
