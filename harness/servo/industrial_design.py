@@ -303,20 +303,9 @@ def design(params: dict, loop: str, servo_clock: float = SERVO_CLOCK, ipo_cycles
     base = ServoSettings(servo_clock=dt, ipo_cycles=ipo_cycles, loop=loop_index, motors=chains, total_ratio=big_n,
                          current_time=CURRENT_TIME, speed_filter_time=dt, feedforward=ff, torque_limit=torque_limit,
                          standstill_window=0.5 * MAX_STANDSTILL_WINDOW, kv=0.0, speed_kp=0.0)
-    evaluated = 0
-
     meets = _meets(pm_min, gm_min)
-    best = None
-    for lowpass in LOWPASS_CANDIDATES:
-        for wc in np.logspace(math.log10(50.0), math.log10(0.25 * math.pi / dt), 24):
-            trial = replace(base, speed_kp=float(wc * j), speed_tn=float(4.0 / wc), lowpass_frequency=lowpass)
-            margins = {state: speed_margins(trial, p, w) for state, p in plants.items()}
-            evaluated += 1
-            if all(meets(m) for m in margins.values()) and all(
-                    _gain_margin_holds(trial, p, 0.0, 0, gm_min) for p in plants.values()):
-                bw = margins["sliding"]["crossover_rad_s"]
-                if best is None or bw > best[2]:
-                    best = (trial, margins, bw)
+    best, evaluated = _scan_speed_pi(base, plants, w, j, pm_min, gm_min,
+                                     [{"lowpass_frequency": lowpass} for lowpass in LOWPASS_CANDIDATES])
     if best is None:
         raise ValueError("no speed PI of the family meets the margins in both friction states")
     speed_settings, speed_m, speed_bw = best
@@ -365,17 +354,9 @@ def _design_relative(params, settings: ServoSettings, w, pm_min, gm_min):
     j_diff = 2.0 * DriveModel(params, assemble=False).constants.J_m * settings.total_ratio  # per motor torque
 
     meets = _meets(pm_min, gm_min)
-    best = None
-    for wc in np.logspace(math.log10(50.0), math.log10(0.25 * math.pi / dt), 24):
-        # the differential torque bypasses the current-set-point filters (industrial.IndustrialServo.step)
-        trial = replace(settings, speed_kp=float(wc * j_diff), speed_tn=float(4.0 / wc), lowpass_frequency=0.0,
-                        notch1_frequency=0.0, notch2_frequency=0.0)
-        margins = {state: speed_margins(trial, p, w) for state, p in plants.items()}
-        if all(meets(m) for m in margins.values()) and all(
-                _gain_margin_holds(trial, p, 0.0, 0, gm_min) for p in plants.values()):
-            bw = margins["sliding"]["crossover_rad_s"]
-            if best is None or bw > best[2]:
-                best = (trial, margins, bw)
+    # the differential torque bypasses the current-set-point filters (industrial.IndustrialServo.step)
+    best, _ = _scan_speed_pi(settings, plants, w, j_diff, pm_min, gm_min,
+                             [{"lowpass_frequency": 0.0, "notch1_frequency": 0.0, "notch2_frequency": 0.0}])
     if best is None:
         raise ValueError("no relative-angle loop meets the margins in both friction states")
     trial, margins, bw = best
@@ -388,6 +369,30 @@ def _design_relative(params, settings: ServoSettings, w, pm_min, gm_min):
     for state, p in plants.items():
         margins[state]["gain_margin_dB"] = pole_gain_margin(trial, p, 0.0, 0)
     return out, {"speed": margins, "kv": kv_rel, "bandwidth_rad_s": bw}
+
+
+def _scan_speed_pi(base: ServoSettings, plants: dict, w: np.ndarray, inertia: float, pm_min: float,
+                   gm_min: float, variants: list[dict]):
+    """The largest sliding-state crossover of the PI family Kp = w_c J, Tn = 4 / w_c over ``variants`` (setting
+    overrides, e.g. low-pass corners) that meets the margins in every friction state of ``plants``.
+
+    ``inertia`` J [kg.m2 per N.m of the loop's torque]; returns ``((settings, margins, crossover) or None,
+    designs evaluated)``.
+    """
+    meets = _meets(pm_min, gm_min)
+    dt = base.servo_clock
+    best, evaluated = None, 0
+    for overrides in variants:
+        for wc in np.logspace(math.log10(50.0), math.log10(0.25 * math.pi / dt), 24):
+            trial = replace(base, speed_kp=float(wc * inertia), speed_tn=float(4.0 / wc), **overrides)
+            margins = {state: speed_margins(trial, p, w) for state, p in plants.items()}
+            evaluated += 1
+            if all(meets(m) for m in margins.values()) and all(
+                    _gain_margin_holds(trial, p, 0.0, 0, gm_min) for p in plants.values()):
+                crossover = margins["sliding"]["crossover_rad_s"]
+                if best is None or crossover > best[2]:
+                    best = (trial, margins, crossover)
+    return best, evaluated
 
 
 def summary(result: dict) -> dict:
