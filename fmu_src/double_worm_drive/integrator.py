@@ -30,6 +30,14 @@ RK4_STABILITY_LIMIT = 2.0 * math.sqrt(2.0)
 PASSIVITY_TOLERANCE = 1e-2
 #: Smallest energy scale [J] of that balance: near rest the energies are micro-joules.
 PASSIVITY_FLOOR = 1e-6
+#: Most internal steps one communication step may take.  The compiled kernel takes about 0.3 us per internal
+#: step of the default drive, so this bounds one fmi2DoStep to a few seconds; a larger step is refused
+#: rather than left to hang the host (docs/using-the-fmu.md "Limits of work per call").
+MAX_SUBSTEPS = 10_000_000
+#: Most internal steps per second of simulated time, 1 / h, that a parameter set may need: 100 times the
+#: default drive's 93 000.  A parameter set beyond it is refused at initialization (a stiffness or an
+#: inertia far outside a machine tool's, or a tiny solver.internalStep).
+MAX_STEP_RATE = 1e7
 
 
 class DivergenceError(RuntimeError):
@@ -87,13 +95,47 @@ def substeps(h: float, step: float) -> tuple[int, float]:
     """
     if not (step > 0.0 and math.isfinite(step)):
         raise ValueError(f"communication step size {step!r} must be positive and finite")
+    if not step / h <= MAX_SUBSTEPS:  # also an infinite quotient: round() would raise OverflowError
+        raise ValueError(too_many_substeps_message(h, step))
     n = round(step / h)
     if n >= 1 and abs(n * h - step) <= 1e-9 * step:
         return n, h
     n = math.ceil(step / h)
+    if n > MAX_SUBSTEPS:
+        raise ValueError(too_many_substeps_message(h, step))
     return n, step / n
 
 
+def too_many_substeps_message(h: float, step: float) -> str:
+    """Why a communication step ``step`` [s] is refused at internal step ``h`` [s] (the C FMU logs it word for word)."""
+    return (f"communication step size {step!r} s needs more than MAX_SUBSTEPS = {MAX_SUBSTEPS} internal steps "
+            f"of {h!r} s, the most one step may take; split it into steps of at most {MAX_SUBSTEPS * h!r} s")
+
+
+def check_modes(omega_max: float) -> None:
+    """Refuse a highest natural frequency ``omega_max`` [rad/s] that is not finite and positive (``ValueError``).
+
+    An inertia or a stiffness at the limits of the floating-point range
+    overflows the modes, and no step rule follows from them.
+    """
+    if not (math.isfinite(omega_max) and omega_max > 0.0):
+        raise ValueError(f"the highest natural frequency omega_max = {omega_max!r} rad/s of these parameters is not "
+                         "finite and positive; check the stiffnesses and inertias")
+
+
+def check_step_rate(h: float, omega_max: float) -> None:
+    """Refuse an internal step ``h`` [s] that needs more than :data:`MAX_STEP_RATE` steps per simulated second."""
+    if not 1.0 / h <= MAX_STEP_RATE:
+        raise ValueError(f"the internal step {h!r} s needs {1.0 / h!r} internal steps per simulated second, more "
+                         f"than MAX_STEP_RATE = {MAX_STEP_RATE!r} (omega_max = {omega_max!r} rad/s); lower the "
+                         "stiffest mode (stiffnesses, inertias) or raise solver.internalStep")
+
+
+def check_start_energy(energy_reference: float) -> None:
+    """Refuse a start state whose energy [J] is not finite (``ValueError``)."""
+    if not math.isfinite(energy_reference):
+        raise ValueError(f"the energy of the start state {energy_reference!r} J is not finite; check the "
+                         "stiffnesses, inertias and the preload")
 def step_once(k, x, slip, inputs, h):
     """One internal step: RK4 with the slip positions held, then the return mapping; returns (x, slip)."""
     x = rk4_step(lambda s: derivatives(k, s, slip, inputs), x, h)

@@ -91,6 +91,7 @@ class DriveModel:
         self._slip = [0.0] * (1 + self.constants.n_chains)   # table, worm A, worm B slip positions
         self.inputs = (0.0, 0.0, 0.0)             # motorA.torque, motorB.torque, table.loadTorque
         self.omega_max = linearisation.natural_frequencies(self.constants)[-1]
+        integrator.check_modes(self.omega_max)
         h_user = p["solver.internalStep"]
         limit = integrator.stable_step_limit(self.omega_max)
         if h_user > limit:
@@ -99,10 +100,12 @@ class DriveModel:
                 f"= {limit:.4g} s of this drive's stiffest mode (omega_max = {self.omega_max:.6g} rad/s); "
                 f"allowed: (0, {limit:.4g}] s, or 0 for the automatic rule")
         self.h = h_user if h_user > 0.0 else integrator.automatic_step(self.omega_max)
+        integrator.check_step_rate(self.h, self.omega_max)
         if assemble and assembly.needs_assembly(self.constants):
             self._x, self._slip = assembly.assemble(self.constants)
         #: :meth:`energy` of the start state [J]: the reference of the ``system.energy`` output
         self.energy_reference = equations.energy(self.constants, self._x, self._slip)
+        integrator.check_start_energy(self.energy_reference)
         library = kernel if kernel is not None else self.default_kernel
         #: why the compiled kernel is not in use although ``solver.kernel = 'auto'`` asked for it ("" if it is)
         self.kernel_note = ""

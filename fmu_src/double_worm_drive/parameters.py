@@ -86,6 +86,9 @@ def _p(name, kind, default, unit="", low=None, high=None, description="", *,
 
 
 _POS = dict(low=0.0, low_open=True)  # strictly positive
+# Upper bounds of stiffnesses and inertias: a few hundred times the stiffest or heaviest part of a machine-tool
+# rotary table (ISO 6336-1 mesh stiffness about 2e10 N/m per metre of face width; a 10 t table about 1e4 kg.m2),
+# so that a typing error (1e12 for 1e8) is refused by name, not by the step budget (integrator.MAX_STEP_RATE).
 _NONNEG = dict(low=0.0)
 
 #: Every parameter of the FMU, in the order it appears in the modelDescription.
@@ -106,8 +109,8 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     _p("gear.faceWidth", "Real", 0.080, "m", description="Face width of the gear mesh.", **_POS),
     _p("gear.pressureAngle", "Real", 20 * DEG, "rad", low=0.0, high=45 * DEG, low_open=True, high_open=True,
        description="Transverse pressure angle of the gear pair (base radius = pitch radius x cos)."),
-    _p("gear.pinionInertia", "Real", 3.255e-2, "kg.m2", description="Inertia I1 = I3 of each small gear.", **_POS),
-    _p("table.inertia", "Real", 46.101, "kg.m2",
+    _p("gear.pinionInertia", "Real", 3.255e-2, "kg.m2", high=1e3, description="Inertia I1 = I3 of each small gear.", **_POS),
+    _p("table.inertia", "Real", 46.101, "kg.m2", high=1e6,
        description="Inertia I2 of the large gear plus rotary table (and workpiece).", **_POS),
     # --- gear meshes ---------------------------------------------------
     _p("mesh.backlash", "Real", 188e-6, "m", low=0.0, high=1e-3,
@@ -131,7 +134,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
        description="preset='custom': small-gear radius r1 = r3 along the line of action.", **_POS),
     _p("custom.wheelRadius", "Real", 0.54125, "m",
        description="preset='custom': large-gear radius r2 along the line of action.", **_POS),
-    _p("custom.meanStiffness", "Real", 1.6e9, "N/m", description="preset='custom': mean mesh stiffness k_m.", **_POS),
+    _p("custom.meanStiffness", "Real", 1.6e9, "N/m", high=1e11, description="preset='custom': mean mesh stiffness k_m.", **_POS),
     _p("custom.stiffnessRatio", "Real", 0.3, "1", low=0.0, high=1.0, high_open=True,
        description="preset='custom': stiffness fluctuation ratio k_a = k_n/k_m."),
     _p("custom.ste1.amplitude", "Real", 2e-6, "m", low=0.0, high=1e-2, description="preset='custom': STE harmonic 1."),
@@ -144,7 +147,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     _p("worm.ratio", "Real", 30.0, "1", low=1.0, high=1000.0, low_open=True,
        description="Worm stage ratio i_w = wheel teeth / worm starts."),
     _p("worm.wheelRadius", "Real", 0.045, "m", description="Pitch radius r_wh of the worm wheel.", **_POS),
-    _p("worm.wheelInertia", "Real", 1.7e-3, "kg.m2", low=0.0,
+    _p("worm.wheelInertia", "Real", 1.7e-3, "kg.m2", low=0.0, high=1e2,
        description="Worm-wheel inertia, added to the small gear on the same shaft."),
     _p("worm.leadAngle", "Real", 3 * DEG, "rad", low=0.0, high=45 * DEG, low_open=True, high_open=True,
        description="Lead angle lambda at the worm pitch radius; the worm pitch radius is "
@@ -156,22 +159,22 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     _p("worm.staticFrictionCoefficient", "Real", 0.08, "1", low=0.0, high=1.0,
        description="Static friction coefficient mu_s (>= mu) of the worm mesh; sets self-locking at rest."),
     _p("worm.stribeckVelocity", "Real", 0.01, "m/s", description="Stribeck sliding velocity of the worm mesh.", **_POS),
-    _p("worm.frictionStiffness", "Real", 1e8, "N/m",
+    _p("worm.frictionStiffness", "Real", 1e8, "N/m", high=1e11,
        description="Pre-sliding (stick) stiffness of the worm-mesh friction along the thread.", **_POS),
     _p("worm.frictionDampingRatio", "Real", 0.5, "1", low=0.0, high=2.0,
        description="Damping ratio of the stick spring on the worm's sliding-direction mass."),
-    _p("worm.meshStiffness", "Real", 1.5e8, "N/m",
+    _p("worm.meshStiffness", "Real", 1.5e8, "N/m", high=1e11,
        description="Worm-wheel mesh stiffness along the wheel tangent (worm axis).", **_POS),
     _p("worm.meshDampingRatio", "Real", 0.05, "1", low=0.0, high=2.0,
        description="Worm-wheel mesh damping ratio on the mesh's equivalent mass."),
     _p("worm.backlash", "Real", 0.0, "m", low=0.0, high=1e-3,
        description="Half-gap of the worm-wheel mesh along the wheel tangent."),
-    _p("worm.axialMass", "Real", 1.5, "kg", description="Axially moving mass of each worm shaft.", **_POS),
-    _p("worm.axialStiffness", "Real", 2e7, "N/m",
+    _p("worm.axialMass", "Real", 1.5, "kg", high=1e4, description="Axially moving mass of each worm shaft.", **_POS),
+    _p("worm.axialStiffness", "Real", 2e7, "N/m", high=1e11,
        description="Axial support stiffness of each worm to the housing.", **_POS),
     _p("worm.axialDampingRatio", "Real", 0.2, "1", low=0.0, high=2.0,
        description="Damping ratio of the axial support on the worm's axial mass."),
-    _p("motor.inertia", "Real", 1.5e-3, "kg.m2", description="Motor rotor plus worm inertia, each chain.", **_POS),
+    _p("motor.inertia", "Real", 1.5e-3, "kg.m2", high=1e2, description="Motor rotor plus worm inertia, each chain.", **_POS),
     _p("motor.viscousDamping", "Real", 0.0, "N.m.s/rad", low=0.0,
        description="Viscous loss of motor and worm bearings, each chain."),
     # --- preload -------------------------------------------------------
@@ -186,7 +189,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
        description="Breakaway (static) friction torque of the table bearing (>= Coulomb)."),
     _p("table.stribeckSpeed", "Real", 1e-3, "rad/s", description="Stribeck speed of the table bearing.", **_POS),
     _p("table.viscousDamping", "Real", 2.0, "N.m.s/rad", low=0.0, description="Viscous friction of the table bearing."),
-    _p("table.frictionStiffness", "Real", 1e7, "N.m/rad",
+    _p("table.frictionStiffness", "Real", 1e7, "N.m/rad", high=1e10,
        description="Pre-sliding (stick) stiffness of the table bearing friction.", **_POS),
     _p("table.frictionDampingRatio", "Real", 0.5, "1", low=0.0, high=2.0,
        description="Damping ratio of the table stick spring on the table inertia."),

@@ -359,6 +359,14 @@ BRANCHES = [
     ({"gear.module": "0.006"}, "numeric string"),
     ({"preset": "custom", "custom.wheelRadius": 1e200}, "refused"),              # float ** 2 overflows
     ({"preset": "custom", "custom.pinionRadius": 1e-200, "custom.wheelRadius": 1e-200}, "refused"),  # 1 / 0.0
+    # issue 21: the physical ranges of stiffnesses and inertias, and the derived quantities' checks
+    ({"table.inertia": 1e308}, "invalid"),
+    ({"table.frictionStiffness": 1e308}, "invalid"),
+    ({"worm.meshStiffness": 1.5e20}, "invalid"),
+    ({"worm.axialStiffness": 2e19}, "invalid"),
+    ({"worm.frictionStiffness": 5e-324}, "refused"),                             # start energy NaN
+    ({"motor.inertia": 1e-9}, "refused"),                                        # beyond MAX_STEP_RATE
+    ({"solver.internalStep": 5e-8}, "refused"),                                  # 2e7 steps per second
 ]
 
 

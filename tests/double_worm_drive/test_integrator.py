@@ -130,3 +130,43 @@ def test_divergence_held_bounded_by_friction_is_caught_by_the_energy_balance(int
     assert max(abs(v) for v in model.state) < 1e-3 * 1e8  # far from the magnitude bound
     assert abs(model.outputs()["table.angle"]) < math.radians(0.01)
     assert "2.8/omega_max" in str(info.value)
+
+
+# --- issue 21: bounded work per call and per simulated second ------------------------------------------
+
+def test_a_step_beyond_max_substeps_is_refused_before_any_work():
+    """doStep(1e300) wrapped a C long to nothing and doStep(1e20) never returned; both must be refused."""
+    from double_worm_drive import integrator
+
+    model = DriveModel()
+    n, _h = model.substeps(integrator.MAX_SUBSTEPS * model.h)  # the largest step taken
+    assert n == integrator.MAX_SUBSTEPS
+    for step in (integrator.MAX_SUBSTEPS * model.h * 1.001, 1e20, 1e300, 1.7e308):
+        with pytest.raises(ValueError, match="MAX_SUBSTEPS"):
+            model.substeps(step)
+        before = model.state
+        with pytest.raises(ValueError, match="MAX_SUBSTEPS"):
+            model.advance(step)
+        assert model.state == before
+
+
+@pytest.mark.parametrize("values, cause", [
+    ({"solver.internalStep": 5e-8}, "MAX_STEP_RATE"),      # 2e7 internal steps per simulated second
+    ({"motor.inertia": 1e-9}, "MAX_STEP_RATE"),            # a stiffest mode far above a machine's
+    ({"worm.frictionStiffness": 5e-324}, "energy of the start state nan J is not finite"),
+])
+def test_unusable_step_rules_and_start_states_are_refused(values, cause):
+    with pytest.raises(ValueError, match=cause):
+        DriveModel(values)
+
+
+@pytest.mark.parametrize("name", ["table.inertia", "table.frictionStiffness", "worm.meshStiffness",
+                                  "worm.axialStiffness", "worm.frictionStiffness", "custom.meanStiffness",
+                                  "gear.pinionInertia", "motor.inertia", "worm.axialMass", "worm.wheelInertia"])
+def test_stiffnesses_and_inertias_have_physical_upper_bounds(name):
+    from double_worm_drive.parameters import SPECS
+
+    spec = SPECS[name]
+    assert spec.high is not None and spec.default < spec.high
+    with pytest.raises(ValueError, match=f"parameter {name} = .* out of range"):
+        DriveModel({name: spec.high * 10.0})

@@ -1787,6 +1787,14 @@ int drive_setup(const drive_parameters_values *p, drive_constants *k, double *x,
     if (err.status != DRIVE_SETUP_OK)
         return report(&err, message, n);
     *omega_max = omega[n_coords(k) - 1];
+    if (!(isfinite(*omega_max) && *omega_max > 0.0)) {  /* integrator.check_modes */
+        text msg;
+        text_init(&msg, message, n);
+        put(&msg, "the highest natural frequency omega_max = ");
+        put_float_repr(&msg, *omega_max);
+        put(&msg, " rad/s of these parameters is not finite and positive; check the stiffnesses and inertias");
+        return DRIVE_SETUP_VALUE_ERROR;
+    }
     h_user = num(&p->solver_internalStep);
     limit = stable_step_limit(*omega_max, &err);
     if (err.status != DRIVE_SETUP_OK)
@@ -1808,6 +1816,20 @@ int drive_setup(const drive_parameters_values *p, drive_constants *k, double *x,
     *h = h_user > 0.0 ? h_user : automatic_step(*omega_max, &err);
     if (err.status != DRIVE_SETUP_OK)
         return report(&err, message, n);
+    if (!(1.0 / *h <= MAX_STEP_RATE)) {  /* integrator.check_step_rate */
+        text msg;
+        text_init(&msg, message, n);
+        put(&msg, "the internal step ");
+        put_float_repr(&msg, *h);
+        put(&msg, " s needs ");
+        put_float_repr(&msg, 1.0 / *h);
+        put(&msg, " internal steps per simulated second, more than MAX_STEP_RATE = ");
+        put_float_repr(&msg, MAX_STEP_RATE);
+        put(&msg, " (omega_max = ");
+        put_float_repr(&msg, *omega_max);
+        put(&msg, " rad/s); lower the stiffest mode (stiffnesses, inertias) or raise solver.internalStep");
+        return DRIVE_SETUP_VALUE_ERROR;
+    }
     if (needs_assembly(k)) {
         assemble(k, x, slip, &err);
         if (err.status != DRIVE_SETUP_OK)
@@ -1822,6 +1844,14 @@ int drive_setup(const drive_parameters_values *p, drive_constants *k, double *x,
     if (err.status != DRIVE_SETUP_OK)
         return report(&err, message, n);
     *energy_reference = e;
+    if (!isfinite(e)) {  /* integrator.check_start_energy */
+        text msg;
+        text_init(&msg, message, n);
+        put(&msg, "the energy of the start state ");
+        put_float_repr(&msg, e);
+        put(&msg, " J is not finite; check the stiffnesses, inertias and the preload");
+        return DRIVE_SETUP_VALUE_ERROR;
+    }
     return report(&err, message, n);  /* "" */
 }
 

@@ -58,7 +58,7 @@ _TUPLE_FIELDS = {
     "masses": (("double", "masses", MAX_COORDS, None),),
 }
 
-_SOURCES = ("{constants.py (DriveConstants), layout.py, integrator.py (DIVERGENCE_BOUND, PASSIVITY_*),\n"
+_SOURCES = ("{constants.py (DriveConstants), layout.py, integrator.py (DIVERGENCE_BOUND, PASSIVITY_*, MAX_*),\n"
             "   signals.py (OUTPUTS), parameters.py (PARAMETERS)}")
 
 
@@ -153,6 +153,10 @@ def constants_header() -> str:
         "/* integrator.PASSIVITY_TOLERANCE and PASSIVITY_FLOOR [J]: the energy balance of a step */",
         f"#define PASSIVITY_TOLERANCE {_c_double(integrator.PASSIVITY_TOLERANCE)}",
         f"#define PASSIVITY_FLOOR {_c_double(integrator.PASSIVITY_FLOOR)}",
+        "/* integrator.MAX_SUBSTEPS: most internal steps of one communication step */",
+        f"#define MAX_SUBSTEPS {int(integrator.MAX_SUBSTEPS)}L",
+        "/* integrator.MAX_STEP_RATE [1/s]: most internal steps per simulated second of a parameter set */",
+        f"#define MAX_STEP_RATE {_c_double(integrator.MAX_STEP_RATE)}",
         "",
         "/* The array outputs() fills: signals.OUTPUTS in their order, then the",
         "   diagnostics equations.outputs also returns (kernel/generate.py DIAGNOSTICS). */",

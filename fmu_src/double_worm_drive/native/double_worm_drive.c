@@ -29,8 +29,6 @@
 
 /* integrator.RK4_STABILITY_LIMIT = 2.0 * math.sqrt(2.0) */
 #define RK4_STABILITY_LIMIT (2.0 * sqrt(2.0))
-/* Largest internal-step count taken: n stays exact as a double (Python's int), and fits a long. */
-#define MAX_SUBSTEPS 9007199254740992.0 /* 2^53 */
 #define REPR_CHARS 32
 /* "invalid parameters: " and a message of drive_setup.c (fs_log shortens it to FS_MESSAGE_MAX). */
 #define MESSAGE_CHARS (DRIVE_SETUP_MESSAGE_MAX + 32)
@@ -57,27 +55,37 @@ static double round_half_even(double x) {
 }
 
 /* integrator.substeps: number and length of internal steps for a communication step.  0, or -1 if the
- * count is beyond MAX_SUBSTEPS (Python would loop forever or raise OverflowError). */
+ * count is beyond integrator.MAX_SUBSTEPS (drive_constants.h). */
 static int substeps(double h, double step, long *n_out, double *hh_out) {
-    double q = step / h, n = round_half_even(q);
-    if (!(q < MAX_SUBSTEPS)) return -1;
+    double q = step / h, n;
+    if (!(q <= (double)MAX_SUBSTEPS)) return -1;
+    n = round_half_even(q);
     if (n >= 1.0 && fabs(n * h - step) <= 1e-9 * step) {
         *n_out = (long)n, *hh_out = h;
         return 0;
     }
     n = ceil(q);
+    if (n > (double)MAX_SUBSTEPS) return -1;
     *n_out = (long)n, *hh_out = step / n;
     return 0;
 }
 
 static void put_value(dwd_values *values, const fs_variable *v, double y) {
     char *p = (char *)values + v->offset;
-    fmi2Integer i = (fmi2Integer)y;
-    fmi2Boolean b = y != 0.0;
+    fmi2Integer i;
+    fmi2Boolean b;
     switch (v->type) {
     case FS_REAL: memcpy(p, &y, sizeof y); break;
-    case FS_INTEGER: memcpy(p, &i, sizeof i); break;
-    case FS_BOOLEAN: memcpy(p, &b, sizeof b); break;
+    case FS_INTEGER:
+        /* only a Real in range converts (C99 6.3.1.4: anything else is undefined); the Integer outputs are
+         * contact flags, so nothing else reaches here */
+        i = y > -2147483649.0 && y < 2147483648.0 ? (fmi2Integer)y : 0;
+        memcpy(p, &i, sizeof i);
+        break;
+    case FS_BOOLEAN:
+        b = y != 0.0;
+        memcpy(p, &b, sizeof b);
+        break;
     default: break;
     }
 }
@@ -220,8 +228,12 @@ static fmi2Status step(fs_instance *fi, fmi2Real t, fmi2Real step_size) {
         return fmi2Error;
     }
     if (substeps(m->h, step_size, &n, &hh) != 0) {
-        fs_log(fi, fmi2Error, "doStep at t = %s s, step %s s: more than 2^53 internal steps of %s s", py_repr(a, t),
-               py_repr(b, step_size), py_repr(c, m->h));
+        char d[REPR_CHARS], e[REPR_CHARS];
+        /* integrator.too_many_substeps_message, word for word */
+        fs_log(fi, fmi2Error, "doStep at t = %s s, step %s s: communication step size %s s needs more than "
+               "MAX_SUBSTEPS = %ld internal steps of %s s, the most one step may take; split it into steps of at "
+               "most %s s", py_repr(a, t), py_repr(b, step_size), py_repr(c, step_size), MAX_SUBSTEPS,
+               py_repr(d, m->h), py_repr(e, (double)MAX_SUBSTEPS * m->h));
         return fmi2Error;
     }
     if ((status = drive_advance(&m->k, m->x, m->slip, inputs, hh, n)) != DRIVE_OK) {
@@ -241,6 +253,64 @@ static fmi2Status step(fs_instance *fi, fmi2Real t, fmi2Real step_size) {
     return fmi2OK;
 }
 
+/* Is the Real variable i of the table (an output or a calculated parameter) finite in `values`? */
+static int finite_real(const dwd_values *values, const fs_variable *v) {
+    double y;
+    if (v->type != FS_REAL) return 1;
+    memcpy(&y, (const char *)values + v->offset, sizeof y);
+    return isfinite(y);
+}
+
+/* A deserialized state (parameters and inputs already checked by the plumbing): everything else it restores
+ * must be what this FMU could have written.  Before initialization ends the derived members may be stale
+ * (ready 0) and are recomputed before use; once they are in use (ready 1), the constants, the internal step,
+ * omega_max, energy_reference and the calculated parameters must equal, bit for bit, those the state's own
+ * parameters give, and the dynamic state must be finite and bounded as after an accepted step. */
+static fmi2Status check_state(fs_instance *fi, const void *data, fs_phase phase) {
+    static const char *const where = "fmi2DeSerializeFMUstate";
+    const dwd_data *s = (const dwd_data *)data;
+    dwd_data *fresh;
+    char msg[MESSAGE_CHARS];
+    const char *bad = NULL;
+    int i;
+    if (s->ready != 0 && s->ready != 1) bad = "its set-up flag is neither 0 nor 1";
+    else if (s->ready == 0 && phase != FS_INSTANTIATED && phase != FS_INITIALIZATION)
+        bad = "it is past initialization but holds no set-up drive";
+    if (!bad && s->ready == 1) {
+        if (!(fresh = (dwd_data *)fi->alloc(1, sizeof *fresh))) {
+            fs_log(fi, fmi2Error, "%s: out of memory", where);
+            return fmi2Error;
+        }
+        memcpy(fresh, s, sizeof *fresh);
+        if (compute(fresh, msg, sizeof msg) != 0) bad = "its parameters do not set up a drive";
+        else if (memcmp(&fresh->k, &s->k, sizeof s->k) != 0) bad = "its drive constants are not those of its parameters";
+        else if (memcmp(&fresh->h, &s->h, sizeof s->h) != 0 || memcmp(&fresh->omega_max, &s->omega_max, sizeof s->h) != 0)
+            bad = "its internal step or omega_max is not that of its parameters";
+        else if (memcmp(&fresh->energy_reference, &s->energy_reference, sizeof s->h) != 0)
+            bad = "its energy_reference is not that of its parameters";
+        else if (strcmp(s->values.solver_kernelInUse, "compiled") != 0) bad = "its solver.kernelInUse is not 'compiled'";
+        for (i = 0; !bad && i < DWD_N_CALCULATED; i++) {
+            const fs_variable *v = &dwd_variables[DWD_FIRST_CALCULATED + i];
+            if (v->type != FS_STRING &&
+                memcmp((const char *)&fresh->values + v->offset, (const char *)&s->values + v->offset,
+                       v->type == FS_REAL ? sizeof(fmi2Real) : sizeof(fmi2Integer)) != 0)
+                bad = "a calculated parameter is not that of its parameters";
+        }
+        for (i = 0; !bad && i < DRIVE_MAX_STATES; i++)
+            if (!(fabs(s->x[i]) <= DIVERGENCE_BOUND)) bad = "a state entry is not finite or beyond DIVERGENCE_BOUND";
+        for (i = 0; !bad && i < DRIVE_MAX_SLIPS; i++)
+            if (!isfinite(s->slip[i])) bad = "a slip position is not finite";
+        for (i = 0; !bad && i < DWD_N_OUTPUTS; i++)
+            if (!finite_real(&s->values, &dwd_variables[DWD_FIRST_OUTPUT + i])) bad = "an output is not finite";
+        fi->release(fresh);
+    }
+    if (bad) {
+        fs_log(fi, fmi2Error, "%s: the state is not one this FMU wrote: %s", where, bad);
+        return fmi2Error;
+    }
+    return fmi2OK;
+}
+
 const fs_model fs_model_definition = {
-    DWD_MODEL_IDENTIFIER, DWD_GUID, dwd_variables, DWD_N_VARIABLES, sizeof(dwd_data), initialize, step,
+    DWD_MODEL_IDENTIFIER, DWD_GUID, dwd_variables, DWD_N_VARIABLES, sizeof(dwd_data), initialize, step, check_state,
 };

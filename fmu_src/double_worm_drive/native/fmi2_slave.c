@@ -729,6 +729,12 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
         !isfinite(clock[1]) || !isfinite(clock[2]))
         return refuse(fi, "%s: the serialized state holds an invalid phase or time", where);
     if (FAILED(check_all(fi, where, p))) return fmi2Error;
+    if (fi->model->check_state) {
+        /* an aligned copy for the model (the payload sits at an odd offset of the blob); the backup is free
+         * outside a step or an initialization */
+        memcpy(fi->backup, p, fi->model->data_size);
+        if (FAILED(fi->model->check_state(fi, fi->backup, (fs_phase)phase))) return fmi2Error;
+    }
     if (*FMUstate) s = (fs_state *)*FMUstate;
     else if (!(s = new_state(fi))) return refuse(fi, "%s: out of memory", where);
     s->phase = (fs_phase)phase;

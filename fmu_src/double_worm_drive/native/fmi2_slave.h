@@ -123,6 +123,12 @@ typedef struct {
     /* Advance from t (the host's communication point) by h > 0.  Worse than fmi2Warning: data restored;
      * fmi2Error means refused (the instance stays step-complete), fmi2Discard moves it to step-failed. */
     fmi2Status (*step)(fs_instance *fi, fmi2Real t, fmi2Real h);
+    /* Optional (NULL: none): is `data`, the model's data of a deserialized FMU state in `phase` whose
+     * parameters and inputs passed their checks, consistent?  Every field beyond the variables (derived
+     * constants, internal state) must be checked: the CRC only proves the blob unchanged since it was
+     * sealed, not that it was sealed by this FMU.  It must log why it refuses; worse than fmi2Warning:
+     * fmi2DeSerializeFMUstate fails with fmi2Error. */
+    fmi2Status (*check_state)(fs_instance *fi, const void *data, fs_phase phase);
 } fs_model;
 
 /* The one model of this shared library, defined by the model's C file. */
