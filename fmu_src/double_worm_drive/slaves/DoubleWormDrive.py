@@ -25,7 +25,17 @@ a wrong type) and never raises (docs/using-the-fmu.md):
 * a non-finite input, a non-positive step or a diverging state:
   ``fmi2DoStep`` returns fmi2Discard after an error log naming the cause and
   the time; the state stays at the start of the failed step;
-* setting a parameter after initialization: an error log; the value is ignored.
+* setting a parameter after initialization: an error log; the value is ignored;
+* a call out of the FMI 2.0 order (a doStep before initialization, a second
+  enterInitializationMode, ...): an error log naming the call and the state,
+  nothing changes, and the next doStep is refused (``slave_support.CallSequence``);
+* an empty instance name: every doStep is refused (pythonfmu passes neither the
+  GUID nor the FMU type to the slave, so those cannot be checked here);
+* a serialized state is sealed with a format version and a CRC-32
+  (``slave_support.seal_state``); a damaged or foreign blob is refused when set.
+
+Host text in a log message has every '%' doubled (pythonfmu passes the
+message to the host's logger as a printf format).
 """
 from __future__ import annotations
 
@@ -37,6 +47,7 @@ from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from double_worm_drive.signals import CALCULATED, INPUTS, OUTPUTS, calculated_values
 from double_worm_drive.model import DivergenceError, DriveModel
 from double_worm_drive.parameters import PARAMETERS, defaults
+from double_worm_drive.slave_support import INSTANTIATED, TERMINATED, CallSequence, escape, open_state, seal_state
 
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 
@@ -53,6 +64,7 @@ class DoubleWormDrive(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        self._calls: CallSequence | None = None  # None while the variables register (pythonfmu reads their starts)
         self._values = defaults()
         self._inputs = {s.name: 0.0 for s in INPUTS}
         self._model: DriveModel | None = None
@@ -61,6 +73,9 @@ class DoubleWormDrive(Fmi2Slave):
         self._initialized = False
         self._error: str | None = None  # why the parameters do not make a model
         self._fault: str | None = None  # an illegal call since the last step, refused at the next doStep
+        #: why this instance refuses every step (an instantiation pythonfmu accepted but FMI does not)
+        self._refused = None if kwargs.get("instance_name") else (
+            "fmi2Instantiate: the instance name is empty; every doStep of this instance is refused")
         for spec in PARAMETERS:
             self.register_variable(_TYPES[spec.kind](
                 spec.name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
@@ -86,13 +101,43 @@ class DoubleWormDrive(Fmi2Slave):
                               if isinstance(var, Real) and var.causality == Fmi2Causality.output}
         self._contact_names = {var.value_reference: var.name for var in self.vars.values()
                                if isinstance(var, Integer) and var.causality == Fmi2Causality.output}
+        self._calls = CallSequence()
+
+    def to_xml(self, model_options=None):
+        # the build reads every start value through get_*: no FMI call sequence applies to it
+        calls, self._calls = self._calls, None
+        try:
+            return super().to_xml(model_options if model_options is not None else {})
+        finally:
+            self._calls = calls
 
     # --- guarded FMI accessors (pythonfmu's raise, which is fmi2Fatal) --------
+    def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
+        """pythonfmu's log with '%' escaped: the host's logger reads the message as a printf format."""
+        super().log(escape(msg), status, category)
+
     def _illegal(self, message: str):
         self.log(message, Fmi2Status.error)
         self._fault = self._fault or message
 
+    def _in_sequence(self, call: str, latch: bool = True) -> bool:
+        """False, after an error log, if ``call`` is illegal in the FMI state now.
+
+        ``latch``: the next doStep is refused too.  Not for a get or a set: some hosts (the ecos CLI) read
+        every variable right after instantiation and go on; the error log and the missing values
+        (NaN, 0, false, "") for such a get say enough.
+        """
+        refusal = None if self._calls is None else self._calls.refusal(call)
+        if refusal is not None:
+            if latch:
+                self._illegal(refusal)
+            else:
+                self.log(refusal, Fmi2Status.error)
+        return refusal is None
+
     def _get(self, vrs, kind: str, missing, cast):
+        if not self._in_sequence(f"fmi2Get{kind}", latch=False):
+            return [missing] * len(vrs)
         values = []
         for vr in vrs:
             var = self.vars.get(vr)
@@ -105,6 +150,8 @@ class DoubleWormDrive(Fmi2Slave):
         return values
 
     def _set(self, vrs, values, kind: str):
+        if not self._in_sequence(f"fmi2Set{kind}", latch=False):
+            return
         for vr, value in zip(vrs, values):
             var = self.vars.get(vr)
             if var is None or not isinstance(var, _TYPES[kind]) or var.setter is None:
@@ -116,18 +163,22 @@ class DoubleWormDrive(Fmi2Slave):
 
     def get_real(self, vrs):
         # hot path: the outputs of the last step, one dict lookup each
-        names, out = self._output_names, self._outputs
-        try:
-            return [out[names[vr]] for vr in vrs]
-        except KeyError:
-            return self._get(vrs, "Real", math.nan, float)
+        names, out, calls = self._output_names, self._outputs, self._calls
+        if calls is None or calls.state is not INSTANTIATED:
+            try:
+                return [out[names[vr]] for vr in vrs]
+            except KeyError:
+                pass
+        return self._get(vrs, "Real", math.nan, float)
 
     def get_integer(self, vrs):
-        names, out = self._contact_names, self._outputs
-        try:
-            return [out[names[vr]] for vr in vrs]
-        except KeyError:
-            return self._get(vrs, "Integer", 0, int)
+        names, out, calls = self._contact_names, self._outputs, self._calls
+        if calls is None or calls.state is not INSTANTIATED:
+            try:
+                return [out[names[vr]] for vr in vrs]
+            except KeyError:
+                pass
+        return self._get(vrs, "Integer", 0, int)
 
     def get_boolean(self, vrs):
         return self._get(vrs, "Boolean", False, bool)
@@ -206,12 +257,30 @@ class DoubleWormDrive(Fmi2Slave):
         return self._model
 
     # --- FMI lifecycle ------------------------------------------------------
+    def setup_experiment(self, start_time, stop_time, tolerance):
+        self._in_sequence("fmi2SetupExperiment")
+
+    def enter_initialization_mode(self):
+        if self._in_sequence("fmi2EnterInitializationMode"):
+            self._calls.done("fmi2EnterInitializationMode")
+
     def exit_initialization_mode(self):
+        if not self._in_sequence("fmi2ExitInitializationMode"):
+            return
         if self._ensure_model() is None:
             self.log(self._error, Fmi2Status.error)
         self._initialized = True
+        self._calls.done("fmi2ExitInitializationMode")
+
+    def terminate(self):
+        if self._in_sequence("fmi2Terminate"):
+            self._calls.done("fmi2Terminate")
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        refusal = self._refused or self._calls.refusal("fmi2DoStep")
+        if refusal is not None:
+            self.log(f"doStep at t = {current_time!r} s refused: {refusal}", Fmi2Status.error)
+            return False
         if self._fault is not None:
             self.log(f"doStep at t = {current_time!r} s refused after an illegal call: {self._fault}",
                      Fmi2Status.error)
@@ -237,7 +306,7 @@ class DoubleWormDrive(Fmi2Slave):
     # --- FMU state ----------------------------------------------------------
     def _get_fmu_state(self):
         model = self._ensure_model()
-        return {"values": dict(self._values), "inputs": dict(self._inputs),
+        return {"values": dict(self._values), "inputs": dict(self._inputs), "sequence": self._calls.state,
                 "initialized": self._initialized, "model": None if model is None else model.get_state()}
 
     def _set_fmu_state(self, state):
@@ -245,6 +314,11 @@ class DoubleWormDrive(Fmi2Slave):
             if "corrupt" in state:
                 raise ValueError(state["corrupt"])
             values, inputs = dict(state["values"]), dict(state["inputs"])
+            sequence = CallSequence(state["sequence"])
+            if sequence.state not in (INSTANTIATED, "initializationMode", "stepComplete", TERMINATED):
+                raise ValueError(f"unknown FMI state {sequence.state!r}")
+            if set(inputs) != set(self._inputs) or set(values) != set(self._values):
+                raise ValueError("the variables are not this FMU's")
             model = DriveModel(values)
             if state["model"] is not None:
                 model.set_state(state["model"])
@@ -256,14 +330,17 @@ class DoubleWormDrive(Fmi2Slave):
         self._values, self._inputs, self._model, self._error = values, inputs, model, None
         self._outputs, self._calculated = outputs, calculated
         self._initialized = bool(state["initialized"])
+        self._calls = sequence
+        self._fault = None  # the instance is now exactly as it was when the state was taken
+
+    @staticmethod
+    def _fmu_state_to_bytes(state) -> bytes:
+        return seal_state("DoubleWormDrive", state)
 
     @staticmethod
     def _fmu_state_from_bytes(state: bytes):
-        # pythonfmu calls this on the class; a corrupt blob must not raise (fmi2Fatal)
+        # pythonfmu calls this on the class; a corrupt blob must not raise (fmi2Fatal): it is refused when set
         try:
-            parsed = Fmi2Slave._fmu_state_from_bytes(state)
-            if not isinstance(parsed, dict):
-                raise ValueError("not a JSON object")
-            return parsed
+            return open_state("DoubleWormDrive", state)
         except Exception as exc:  # noqa: BLE001
             return {"corrupt": f"corrupt serialized state: {exc}"}

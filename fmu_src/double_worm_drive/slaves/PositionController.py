@@ -29,6 +29,7 @@ from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from double_worm_drive.controller import PID, Controller, Law, direction_of, quantize, reference
 from double_worm_drive.controller_interface import INPUTS, OUTPUTS, PARAMETERS, validate
+from double_worm_drive.slave_support import CallSequence, escape, open_state, seal_state
 
 class PositionController(Fmi2Slave):
     """Rotary-table position controller: PID or P-PI cascade, encoders, torque-distribution law."""
@@ -42,6 +43,8 @@ class PositionController(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        self._calls: CallSequence | None = None  # the generic plumbing of slave_support, as in the plant slave
+        self._fault: str | None = None
         self._values = {p[0]: p[3] for p in PARAMETERS}
         self._inputs = {name: 0.0 for name, _u, _d in INPUTS}
         self._ctrl = None
@@ -63,6 +66,60 @@ class PositionController(Fmi2Slave):
             self.register_variable(Real(name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
                                         initial=Fmi2Initial.calculated, description=f"[{unit}] {desc}",
                                         getter=self._output_getter(index)))
+        self._calls = CallSequence()
+
+    # --- generic plumbing (double_worm_drive.slave_support) -------------------
+    def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
+        super().log(escape(msg), status, category)
+
+    def to_xml(self, model_options=None):
+        calls, self._calls = self._calls, None  # the build reads the start values through get_*
+        try:
+            return super().to_xml(model_options if model_options is not None else {})
+        finally:
+            self._calls = calls
+
+    def _in_sequence(self, call: str) -> bool:
+        refusal = None if self._calls is None else self._calls.refusal(call)
+        if refusal is not None:
+            self.log(refusal, Fmi2Status.error)
+            self._fault = self._fault or refusal
+        return refusal is None
+
+    def enter_initialization_mode(self):
+        if self._in_sequence("fmi2EnterInitializationMode"):
+            self._calls.done("fmi2EnterInitializationMode")
+
+    def terminate(self):
+        if self._in_sequence("fmi2Terminate"):
+            self._calls.done("fmi2Terminate")
+
+    def _get_fmu_state(self):
+        state = super()._get_fmu_state()
+        state["_fmi_state"] = None if self._calls is None else self._calls.state
+        return state
+
+    def _set_fmu_state(self, state):
+        if "corrupt" in state:
+            self.log(f"fmi2SetFMUstate / fmi2DeSerializeFMUstate: the state is not one of this FMU's "
+                     f"({state['corrupt']}); the instance keeps its state", Fmi2Status.error)
+            self._fault = self._fault or state["corrupt"]
+            return
+        state = dict(state)
+        sequence = CallSequence(state.pop("_fmi_state", "instantiated"))
+        super()._set_fmu_state(state)
+        self._calls, self._fault = sequence, None
+
+    @staticmethod
+    def _fmu_state_to_bytes(state) -> bytes:
+        return seal_state("PositionController", state)
+
+    @staticmethod
+    def _fmu_state_from_bytes(state: bytes):
+        try:
+            return open_state("PositionController", state)
+        except Exception as exc:  # noqa: BLE001 - a raise here is fmi2Fatal
+            return {"corrupt": f"corrupt serialized state: {exc}"}
 
     # --- variable accessors -------------------------------------------------
     def _param_getter(self, name):
@@ -132,14 +189,23 @@ class PositionController(Fmi2Slave):
 
     # --- FMI lifecycle ------------------------------------------------------
     def setup_experiment(self, start_time, stop_time, tolerance):
-        self._time = float(start_time or 0.0)
+        if self._in_sequence("fmi2SetupExperiment"):
+            self._time = float(start_time or 0.0)
 
     def exit_initialization_mode(self):
+        if not self._in_sequence("fmi2ExitInitializationMode"):
+            return
         if not self._ensure():
             self.log(self._error, Fmi2Status.error)
         self._initialized = True
+        self._calls.done("fmi2ExitInitializationMode")
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        refusal = self._calls.refusal("fmi2DoStep") or self._fault
+        if refusal is not None:
+            self.log(f"doStep at t = {current_time!r} s refused: {refusal}", Fmi2Status.error)
+            self._fault = None
+            return False
         if not self._ensure():
             self.log(f"doStep at t = {current_time!r} s refused: {self._error}", Fmi2Status.error)
             return False
