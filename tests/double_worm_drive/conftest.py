@@ -4,9 +4,17 @@ The compiled kernel is built once per session into a temporary folder
 (``double_worm_drive.compiled.build_kernel``) and set as
 ``DriveModel.default_kernel`` for the ``compiled`` run.
 """
+import os
+
 import pytest
 
 from double_worm_drive.model import DriveModel
+
+
+def examples(ci: int) -> int:
+    """Hypothesis draws of a property test: ``ci`` in CI, or ``DWD_HYPOTHESIS_EXAMPLES`` when set (the long run,
+    for example ``DWD_HYPOTHESIS_EXAMPLES=1000``; README "Testing")."""
+    return int(os.environ.get("DWD_HYPOTHESIS_EXAMPLES", ci))
 
 
 @pytest.fixture(scope="session")

@@ -32,6 +32,8 @@ from double_worm_drive.integrator import DivergenceError
 from double_worm_drive.model import DriveModel
 from double_worm_drive.parameters import DEG, SPECS
 
+from tests.double_worm_drive.conftest import examples  # DWD_HYPOTHESIS_EXAMPLES: the long run
+
 COMM_STEP = 1e-3
 #: Floor of the internal step in the random examples, to keep each one short.
 MIN_INTERNAL_STEP = 1e-5
@@ -178,7 +180,7 @@ segments = st.lists(st.tuples(st.integers(1, 15), st.tuples(_torque, _torque, _l
 
 @pytest.mark.parametrize("structure", STRUCTURES, ids=lambda s: "mode{}-{}-{}".format(
     s[0], "rigid" if s[1] else "compliant", "preloaded" if s[2] else "no_preload"))
-@settings(max_examples=40, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(40), deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_compiled_kernel_steps_bit_for_bit_like_the_python_model(kernel, structure, data):
     params = data.draw(configurations(*structure), label="params")
@@ -197,7 +199,7 @@ _state_entry = st.builds(lambda mantissa, exponent, sign: sign * math.ldexp(1.0 
                          st.integers(0, 2 ** 52 - 1), st.integers(-30, 10), st.sampled_from([-1.0, 1.0])) | st.just(0.0)
 
 
-@settings(max_examples=150, deadline=None, database=None)
+@settings(max_examples=examples(150), deadline=None, database=None)
 @given(data=st.data())
 def test_outputs_and_energy_agree_at_arbitrary_states(kernel, data):
     """Outputs and energy, squares (libm pow, as Python's x ** 2, not x * x) included, at states off any trajectory."""

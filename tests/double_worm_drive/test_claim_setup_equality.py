@@ -40,6 +40,8 @@ from double_worm_drive.constants import drive_constants
 from double_worm_drive.kernel import generate_setup
 from double_worm_drive.model import DriveModel
 from double_worm_drive.parameters import DEG, PARAMETERS, SPECS, validate
+
+from tests.double_worm_drive.conftest import examples  # DWD_HYPOTHESIS_EXAMPLES: the long run
 from double_worm_drive.setup_compiled import CompiledSetup, build_setup
 
 #: Python 3.12's sum() compensates rounding (the C code adds left to right, as 3.11 does): there the
@@ -289,7 +291,7 @@ def parameter_sets(draw):
     return values
 
 
-@settings(max_examples=350, deadline=None, database=None,
+@settings(max_examples=examples(350), deadline=None, database=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(values=parameter_sets())
 @example(values={})
@@ -318,7 +320,7 @@ def extreme_parameter_sets(draw):
     return {s.name: draw(_extreme_value(s), label=s.name) for s in PARAMETERS if draw(st.integers(0, 3)) == 0}
 
 
-@settings(max_examples=300, deadline=None, database=None,
+@settings(max_examples=examples(300), deadline=None, database=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(values=extreme_parameter_sets())
 def test_native_setup_matches_drive_model_at_extreme_values(native, values):
