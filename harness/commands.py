@@ -168,8 +168,13 @@ def cmd_iso230(args) -> int:
 
 
 def cmd_reversal(args) -> int:
-    from harness.experiments.tracking import reversal
+    from harness.experiments.tracking import check_reversal_reference, reversal, total_ratio
     from harness.experiments.plots import reversal_plot
+    from harness.servo.drives import DRIVES
+
+    # before the gain design and the run: an amplitude the table cannot travel is one line, exit 2
+    check_reversal_reference(args.kind, math.radians(args.amplitude),
+                             ratio=total_ratio(DRIVES[args.drive][0]) if args.drive in DRIVES else 240.0)
 
     out, payload, result, record = closed_loop(args, "reversal", lambda m, c, p: reversal(
         m, c, args.kind, amplitude=math.radians(args.amplitude), cycles=args.cycles, band=args.band, progress=p))

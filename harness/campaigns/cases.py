@@ -29,6 +29,14 @@ DEFAULT_OPTIONS = {
 }
 #: Allowed values of the string options.
 OPTION_CHOICES = {"kind": ("sine", "triangle")}
+#: Ranges (low, high) of the numeric options, low excluded for the times, amplitudes and the frequency:
+#: a run of at most an hour of simulated time, angles within one turn, counts that end.
+OPTION_RANGES = {"duration": (0.0, 3600.0), "settle": (0.0, 3600.0), "observe": (0.0, 3600.0),
+                 "amplitude_deg": (0.0, 180.0), "step_amplitude_deg": (0.0, 180.0), "frequency": (0.0, 1000.0),
+                 "target_deg": (-360.0, 360.0), "positions_deg": (-360.0, 360.0), "cycles": (1, 1000),
+                 "sine_cycles": (1, 1000), "repeats": (1, 1000), "runs": (1, 1000), "n_targets": (1, 1000)}
+#: Largest magnitude of a controller gain: beyond it the torque demand overflows (the torque limit is 20 N.m).
+GAIN_MAX = 1e12
 
 
 @dataclass(frozen=True)
@@ -114,11 +122,16 @@ def _read_spec(path: Path) -> dict:
         import tomli as tomllib  # type: ignore[no-redef]
 
     try:
-        spec = tomllib.loads(path.read_text())
+        spec = tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise ValueError(f"cannot read case file {path}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"case file {path} is not a UTF-8 text (TOML) file: byte {exc.start} "
+                         f"(0x{exc.object[exc.start]:02x}) {exc.reason}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"case file {path} is not valid TOML: {exc}") from None
+    if not spec:
+        raise ValueError(f"case file {path} is empty: it has no [base], [grid] or [[case]] table (nothing was run)")
     bad = sorted(set(spec) - {"base", "grid", "case"})
     if bad:
         raise ValueError(f"case file {path}: unknown table(s) {', '.join(bad)}; allowed: base, grid, case")
@@ -182,7 +195,32 @@ def load_cases(path: str | Path, validate: bool = False) -> list[Case]:
 
 # --------------------------------------------------------------------------- validating cases
 def _is_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    """A finite int or float; an int beyond 2^53 is not exactly a float, and TOML allows 64-bit ones."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        return abs(value) <= 2 ** 53
+    return isinstance(value, float) and math.isfinite(value)
+
+
+def _number_text(value) -> str:
+    """What a non-number is, for a message: a 64-bit TOML integer beyond 2^53 says so."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 2 ** 53:
+        return f"expected a finite number, got the integer {value} beyond 2^53 (not exactly a float)"
+    return f"expected a finite number, got {value!r}"
+
+
+def _range_problem(name: str, value) -> str | None:
+    """Why the number ``value`` is outside :data:`OPTION_RANGES` of option ``name``, else None."""
+    if name not in OPTION_RANGES:
+        return None
+    low, high = OPTION_RANGES[name]
+    if isinstance(low, int):  # a count: a whole number in [low, high]
+        ok = float(value).is_integer() and low <= value <= high
+        allowed = f"a whole number in [{low}, {high}]"
+    elif name in ("target_deg", "positions_deg"):
+        ok, allowed = low <= value <= high, f"[{low:g}, {high:g}]"
+    else:
+        ok, allowed = low < value <= high, f"({low:g}, {high:g}]"
+    return None if ok else f"{value!r} is out of range; allowed: {allowed}"
 
 
 def _option_problem(name: str, value, default) -> str | None:
@@ -194,8 +232,11 @@ def _option_problem(name: str, value, default) -> str | None:
     elif isinstance(default, list):
         if not isinstance(value, list) or not value or not all(_is_number(v) for v in value):
             return f"expected a non-empty list of finite numbers, got {value!r}"
+        return next((why for why in map(lambda v: _range_problem(name, v), value) if why), None)
     elif not _is_number(value):
-        return f"expected a finite number, got {value!r}"
+        return _number_text(value)
+    else:
+        return _range_problem(name, value)
     return None
 
 
@@ -267,8 +308,26 @@ def _gain_problems(case: Case) -> list[tuple[str, str]]:
             found.append((f"gains.{name}", (f"unknown gain {name!r} for the {controller} controller; "
                                             f"allowed: {', '.join(allowed)}")))
         elif not _is_number(value):
-            found.append((f"gains.{name}", f"expected a finite number, got {value!r}"))
+            found.append((f"gains.{name}", _number_text(value)))
+        elif not 0.0 <= value <= GAIN_MAX:
+            why = " (a negative gain feeds the error back with the wrong sign)" if value < 0 else ""
+            found.append((f"gains.{name}", f"{value!r} is out of range; allowed: [0, {GAIN_MAX:g}]{why}"))
     return found
+
+
+def _reference_problems(case: Case, base: Mapping) -> list[tuple[str, str]]:
+    """A reversal reference beyond the table's travel or the drive's top speed (tracking.check_reversal_reference)."""
+    if case.experiment != "reversal" or any(k.startswith("options.") for k, _ in _options_problems(case)):
+        return []
+    from harness.experiments.tracking import check_reversal_reference, total_ratio
+
+    o = {**DEFAULT_OPTIONS["reversal"], **case.options}
+    try:
+        ratio = total_ratio({**base, **case.params})
+        check_reversal_reference(o["kind"], math.radians(o["amplitude_deg"]), o["frequency"], ratio=ratio)
+    except ValueError as exc:
+        return [("options.amplitude_deg", str(exc))]
+    return []
 
 
 def case_problems(case: Case) -> list[tuple[str, str]]:
@@ -285,6 +344,8 @@ def case_problems(case: Case) -> list[tuple[str, str]]:
     found = _name_problems(case) + _options_problems(case) + _gain_problems(case)
     if case.drive in DRIVES:
         found += _plant_problems(case, DRIVES[case.drive][0])
+        if not found:
+            found += _reference_problems(case, DRIVES[case.drive][0])
     return found
 
 

@@ -31,6 +31,7 @@ from harness.cosim.master import require_fmu
 from harness.metrics.keys import REVERSAL, REVERSAL_SPIKE, SWEEP_ALIASES, with_aliases
 from harness.campaigns.tables import json_default, read_rows, save_table
 from harness.progress import ProgressCallback
+from harness.strict_json import strict
 from harness.units import ARCSEC_PER_RAD
 
 def step_response(master, config, amplitude: float, duration: float) -> dict:
@@ -177,7 +178,8 @@ def run_sweep(cases: list[Case], fmu: str | Path, backend=None, out: str | Path 
         for row in backend.map(case_task, [c.to_dict() for c in todo], fmu, designs):
             done[row["case"]] = row
             if sink is not None:
-                sink.write(json.dumps(row, default=json_default) + "\n")
+                # strict JSON (docs/results.md): NaN and infinities as null, never a bare NaN
+                sink.write(json.dumps(strict(row), default=json_default, allow_nan=False) + "\n")
                 sink.flush()
             failed += not str(row.get("status", "")).startswith("ok")
             if progress is not None:

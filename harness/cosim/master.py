@@ -28,11 +28,19 @@ DEFAULT_FMU = Path("dist") / "DoubleWormDrive.fmu"
 
 
 def require_fmu(path: str | Path) -> Path:
-    """``path`` if it is a file; else ``FileNotFoundError`` saying how to build the FMUs."""
+    """``path`` if it is an FMU (a zip archive with modelDescription.xml); else ``FileNotFoundError`` saying why."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"FMU not found: {path}; build the FMUs with `python -m harness build` "
                                 f"(or `double-worm-drive build`; `--out DIR` for another folder than dist/)")
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as archive:
+            archive.getinfo("modelDescription.xml")
+    except (zipfile.BadZipFile, KeyError, OSError) as exc:
+        why = "it has no modelDescription.xml" if isinstance(exc, KeyError) else f"it is not a zip archive ({exc})"
+        raise FileNotFoundError(f"{path} is not an FMU: {why}; build the FMUs with `python -m harness build`") from None
     return path
 
 

@@ -16,6 +16,37 @@ from harness.units import ARCSEC_PER_RAD
 REVERSAL_BAND_ARCSEC = 1.0
 
 
+def total_ratio(params: dict | None = None) -> float:
+    """Motor angle per table angle [1] of a drive with FMU parameters ``params`` (``DriveModel.total_ratio``)."""
+    from double_worm_drive.constants import drive_constants
+    from double_worm_drive.parameters import validate
+
+    k = drive_constants(validate(dict(params or {})))
+    return k.i_w * k.rho
+
+
+def check_reversal_reference(kind: str, amplitude: float, frequency: float = 0.5, speed: float = 0.02,
+                             ratio: float = 240.0) -> None:
+    """Refuse a reversal reference the drive cannot follow: ``ValueError`` in one line naming the bound.
+
+    ``amplitude`` [rad] at most :data:`~harness.servo.defaults.MAX_AMPLITUDE` (the
+    table's travel), and the reference's peak speed [rad/s] (2 pi f A for the sine,
+    ``speed`` for the triangle) at most the table's top speed, the motors'
+    :data:`~harness.servo.defaults.MOTOR_TOP_SPEED` over the total ``ratio``.
+    """
+    from harness.servo.defaults import MAX_AMPLITUDE, MOTOR_TOP_SPEED
+
+    if not (math.isfinite(amplitude) and 0.0 < amplitude <= MAX_AMPLITUDE):
+        raise ValueError(f"amplitude {math.degrees(amplitude):.6g} deg is outside the table's travel: allowed "
+                         f"(0, {math.degrees(MAX_AMPLITUDE):g}] deg, half a revolution either way")
+    peak = 2.0 * math.pi * frequency * amplitude if kind == "sine" else speed
+    top = MOTOR_TOP_SPEED / ratio
+    if not peak <= top:
+        raise ValueError(f"the {kind} reference's peak speed {math.degrees(peak):.6g} deg/s exceeds the drive's top "
+                         f"speed {math.degrees(top):.6g} deg/s (the motors' 3000 rpm over the total ratio {ratio:.6g}); "
+                         "lower the amplitude or the frequency")
+
+
 def reversal(master, config: LoopConfig, kind: str = "sine", amplitude: float = math.radians(0.5),
              frequency: float = 0.5, speed: float = 0.02, accel: float = 1.0, cycles: int = 2,
              band: float = REVERSAL_BAND_ARCSEC, progress=None) -> tuple[dict, np.ndarray]:
@@ -26,6 +57,7 @@ def reversal(master, config: LoopConfig, kind: str = "sine", amplitude: float = 
     ``windows_s`` reports the window used after each reversal and ``window_s``
     the longest of them.
     """
+    check_reversal_reference(kind, amplitude, frequency, speed, config.total_ratio)
     if kind == "sine":
         ref = sine_reference(amplitude, frequency)
         stop = cycles / frequency

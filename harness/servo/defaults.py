@@ -12,6 +12,11 @@ PM_MIN, GM_MIN = 45.0, 6.0
 #: Internal RK4 step of the plant for the experiments [s]: h omega_max ~ 0.75 for the stiffest (pinion
 #: and worm) modes, inside RK4's stability limit 2.8; 25 steps per millisecond instead of 93.
 EXPERIMENT_STEP = 4e-5
+#: Top speed of the drive motors [rad/s]: 3000 rpm, the rated speed of the AC servo motors a worm-driven
+#: rotary table of this size uses; the table's top speed is this over the drive's total ratio.
+MOTOR_TOP_SPEED = 3000.0 * 2.0 * 3.141592653589793 / 60.0
+#: Largest reference amplitude [rad]: half a revolution either way of the start, one turn of travel.
+MAX_AMPLITUDE = 3.141592653589793
 
 
 def default_controller(loop: str, controller: str | None = None) -> str:

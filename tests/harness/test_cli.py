@@ -42,3 +42,17 @@ def test_plain_converts_docstring_markup_for_the_terminal():
     assert text == ("see design_notice, harness.commands and Case; --out is the folder; not 2*3*4 nor strong; "
                     "%(default)s")
     assert not RST.findall(text)
+
+
+@pytest.mark.parametrize("amplitude, match", [("1e308", "outside the table's travel"),
+                                              ("100", "exceeds the drive's top speed")])
+def test_a_reversal_the_drive_cannot_follow_is_one_line_and_exit_2(plant_fmu, tmp_path, capsys, amplitude, match):
+    """issue 21: --amplitude 1e308 reported inf with 8 warning lines; the physics bounds it (travel, top speed)."""
+    from harness.cli import main
+
+    out = tmp_path / "rev"
+    assert main(["reversal", "--fmu", str(plant_fmu), "--amplitude", amplitude, "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1 and match in err[0], err
+    assert not out.exists()

@@ -20,7 +20,7 @@ duration = 0.15
 "gains.kp" = [200.0, 400.0]
 [[case]]
 [[case]]
-options = {duration = 0.0}
+params = {"worm.meshStiffness" = 1e11}
 '''
 
 
@@ -32,7 +32,7 @@ def test_sweep_cli_writes_the_table_and_exits_1_when_a_case_failed(plant_fmu, tm
     table = pd.read_csv(out / "sweep.csv")
     assert len(table) == 4 and (table["status"] == "ok").sum() == 2
     text = capsys.readouterr().out
-    assert "2 ok, 2 failed" in text and "stop time 0.0" in text  # valid cases that fail as they run: rows
+    assert "2 ok, 2 failed" in text and "stability limit" in text  # valid cases that fail as they run: rows
     # --resume keeps the two finished cases and retries only the two failed ones
     before = (out / "sweep.jsonl").read_text().splitlines()
     assert main(["sweep", str(cases), "--fmu", str(plant_fmu), "--out", str(out), "--resume"]) == 1

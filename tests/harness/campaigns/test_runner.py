@@ -132,3 +132,28 @@ def test_a_rerun_without_resume_never_destroys_an_earlier_sweep(plant_fmu, tmp_p
     with pytest.raises(FileExistsError, match="--resume"):
         run_sweep(cases, plant_fmu, LocalBackend(1), out=tmp_path)
     assert (tmp_path / "sweep.jsonl").read_text() == before
+
+
+def _strict_rows(path):
+    """Rows of a sweep.jsonl read by a strict JSON parser: a bare NaN or Infinity raises."""
+    def refuse(constant):
+        raise ValueError(f"non-standard JSON constant {constant} in {path}")
+
+    return [json.loads(line, parse_constant=refuse) for line in path.read_text().splitlines()]
+
+
+class _RowsBackend:
+    """A backend whose rows carry a NaN and an infinity, as a diverged case's metrics do (issue 21)."""
+
+    jobs = 1
+
+    def map(self, fn, payloads, fmu, designs=None):
+        for p in payloads:
+            yield {"case": Case.from_dict(p).key, "status": "ok", "m.spike_arcsec": float("nan"),
+                   "m.rms_arcsec": float("inf"), "m.delay_s": 0.5}
+
+
+def test_sweep_jsonl_rows_are_strict_json(plant_fmu, tmp_path):
+    run_sweep([Case.from_dict(FAST)], plant_fmu, _RowsBackend(), out=tmp_path)
+    rows = _strict_rows(tmp_path / "sweep.jsonl")
+    assert rows[0]["m.spike_arcsec"] is None and rows[0]["m.rms_arcsec"] is None and rows[0]["m.delay_s"] == 0.5

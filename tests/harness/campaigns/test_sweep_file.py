@@ -77,3 +77,60 @@ def test_valid_cases_pass_and_python_cases_can_be_checked_too():
     check_cases(good)
     with pytest.raises(ValueError, match=r"cases: case 2 of 2: options.positions_deg: expected a non-empty list"):
         check_cases([good[0], Case(experiment="lost-motion", options={"positions_deg": []})])
+
+
+# --- issue 21: what the pre-check let through ---------------------------------------------------------------
+@pytest.mark.parametrize("entry,key,match", [
+    ("options = {duration = -1}", "options.duration", "-1 is out of range; allowed: (0, 3600]"),
+    ("options = {duration = 0}", "options.duration", "0 is out of range"),
+    ("options = {duration = 1e308}", "options.duration", "1e+308 is out of range"),
+    ("options = {duration = 12345678901234567890}", "options.duration", "integer 12345678901234567890 beyond 2^53"),
+    ('params = {"table.inertia" = 1e308}', "params.table.inertia", "table.inertia = 1e+308 is out of range"),
+    ("gains = {kp = 1e308}", "gains.kp", "1e+308 is out of range; allowed: [0, 1e+12]"),
+    ("gains = {kp = -100.0}", "gains.kp", "wrong sign"),
+    ("gains = {kp = 12345678901234567890}", "gains.kp", "beyond 2^53"),
+    ('experiment = "reversal"\noptions = {amplitude_deg = 1e308}', "options.amplitude_deg", "out of range"),
+    ('experiment = "reversal"\noptions = {amplitude_deg = 170.0}', "options.amplitude_deg", "exceeds the drive's top speed"),
+])
+def test_values_the_physics_cannot_run_are_refused_before_any_case(tmp_path, entry, key, match):
+    path = _file(tmp_path, f'[[case]]\ngains = {{kp = 200.0}}\n[[case]]\n{entry}\n', base='[base]\ndrive = "single-b0"\n')
+    with pytest.raises(ValueError) as err:
+        load_cases(path, validate=True)
+    text = str(err.value)
+    assert "\n" not in text
+    assert f"case 2 of 2 ([[case]] 2): {key}: " in text and match in text, text
+
+
+@pytest.mark.parametrize("content,match", [
+    (b"", "is empty: it has no [base], [grid] or [[case]] table"),
+    (bytes(range(256)) * 2, "is not a UTF-8 text (TOML) file"),
+])
+def test_an_empty_or_binary_case_file_is_one_line_naming_the_file_and_exit_2(plant_fmu, tmp_path, capsys, content,
+                                                                             match):
+    path = tmp_path / "cases.toml"
+    path.write_bytes(content)
+    assert main(["sweep", str(path), "--fmu", str(plant_fmu), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(path) in err[0] and match in err[0], err
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_case_file_that_is_empty_or_binary_names_itself(tmp_path):
+    for content, match in ((b"", "is empty"), (b"\xc3\x28 = 1\n\xff\xfe", "is not a UTF-8 text")):
+        path = tmp_path / "cases.toml"
+        path.write_bytes(content)
+        with pytest.raises(ValueError, match=match) as err:
+            load_cases(path, validate=True)
+        assert str(path) in str(err.value)
+
+
+def test_a_zip_that_is_not_an_fmu_is_refused_by_the_argument_check(tmp_path, capsys):
+    import zipfile
+
+    fake = tmp_path / "fake.fmu"
+    with zipfile.ZipFile(fake, "w") as z:
+        z.writestr("readme.txt", "not an FMU")
+    path = _file(tmp_path, "")
+    assert main(["sweep", str(path), "--fmu", str(fake), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "is not an FMU: it has no modelDescription.xml" in err[0], err
