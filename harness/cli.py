@@ -342,6 +342,11 @@ def main(argv=None) -> int:
     except KeyboardInterrupt as exc:  # Ctrl-C: one line (what was saved, how to continue) and 130
         if args.debug:
             raise
+        if argv is None and sigint is not None:  # a program about to exit: a second Ctrl-C must not kill it
+            import signal
+
+            sigint = signal.SIG_IGN  # also through the interpreter's exit (the finally below keeps it)
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
         end_line()
         text = " ".join(str(exc).split()) or "interrupted"
         print(f"{PROG} {args.command}: {text}", file=sys.stderr)

@@ -16,6 +16,7 @@ to continue (``--resume``).
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -24,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.cosim.backends import LocalBackend, load_error
+from harness.cosim.backends import LocalBackend, load_error, sigint_ignored
 from harness.campaigns.cases import Case, build_config, case_options
 from harness.campaigns.cost import tuning_cost
 from harness.cosim.master import require_fmu
@@ -189,9 +190,11 @@ def run_sweep(cases: list[Case], fmu: str | Path, backend=None, out: str | Path 
     finally:
         if sink is not None:
             sink.close()
-    table = pd.DataFrame([done[k] for k in keys if k in done])
-    if out is not None and len(table):
-        save_table(table, out)
+    # after a Ctrl-C, a second one must not lose the table of the finished cases
+    with sigint_ignored() if interrupted else contextlib.nullcontext():
+        table = pd.DataFrame([done[k] for k in keys if k in done])
+        if out is not None and len(table):
+            save_table(table, out)
     if interrupted:
         raise SweepInterrupted(_interrupted_text(len(done) - (len(cases) - len(todo)), len(todo), len(table), out))
     return table

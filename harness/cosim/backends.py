@@ -20,6 +20,7 @@ workers at once.
 from __future__ import annotations
 
 import atexit
+import contextlib
 import hashlib
 import os
 import shutil
@@ -72,9 +73,55 @@ def _init_worker(fmu_path: str, designs: dict | None = None, design_hook=None) -
     from harness.servo import drives
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops the pool; no traceback per worker
+    _exit_with_parent()
     drives.seed_designs(designs or {})
     drives.design_hook = design_hook
     worker_master(fmu_path)
+
+
+def _parent_gone() -> bool:
+    """True in a pool worker whose parent process has died (a SIGKILL of the command)."""
+    import multiprocessing
+
+    parent = multiprocessing.parent_process()
+    return parent is not None and not parent.is_alive()
+
+
+def _exit_with_parent() -> None:
+    """Pool workers leave quietly when the parent dies: at once, instead of failing to send a row.
+
+    Without this, a SIGKILL of the command leaves its workers running their
+    case and then printing a BrokenPipeError traceback each.  A daemon thread
+    waits on the parent's sentinel and ends the process with ``os._exit``.
+    """
+    import multiprocessing
+    from multiprocessing.connection import wait
+
+    parent = multiprocessing.parent_process()
+    if parent is None:
+        return
+
+    def watch():
+        wait([parent.sentinel])
+        os._exit(0)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+
+
+@contextlib.contextmanager
+def sigint_ignored():
+    """Ctrl-C ignored inside the block (in the main thread; elsewhere signals cannot be set and nothing changes)."""
+    import signal
+
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _picklable_design_hook():
@@ -92,7 +139,10 @@ def _picklable_design_hook():
 
 def _run_task(args) -> dict:
     fn, payload, fmu_path = args
-    return fn(payload, worker_master(fmu_path))
+    row = fn(payload, worker_master(fmu_path))
+    if _parent_gone():  # nobody to send the row to: leave before the pipe's BrokenPipeError
+        os._exit(0)
+    return row
 
 
 def _fmu_file(fmu_bytes: bytes, digest: str) -> str:
@@ -168,10 +218,12 @@ class LocalBackend:
             yield from pool.imap_unordered(_run_task, args)
             pool.close()
         except BaseException:
-            pool.terminate()  # an interrupted campaign stops its workers at once; finished rows are on disk
+            with sigint_ignored():  # a second Ctrl-C must not break the pool's shutdown (it hung in a lock)
+                pool.terminate()  # an interrupted campaign stops its workers at once; finished rows are on disk
             raise
         finally:
-            pool.join()
+            with sigint_ignored():
+                pool.join()
 
     def close(self) -> None:
         """Nothing to release (the pool lives only inside :meth:`map`)."""

@@ -90,3 +90,61 @@ def test_ctrl_c_during_compare_writes_the_finished_cells(plant_fmu, tmp_path):
     payload = json.loads((out / "compare.json").read_text())
     assert payload["interrupted"] is True and [r["drive"] for r in payload["rows"]] == ["single-b0"]
     assert "Interrupted" in (out / "compare.md").read_text()
+
+
+# --- issue 21: a double Ctrl-C and a SIGKILL of the command with --jobs 2 -----------------------------------
+
+def _started_sweep(plant_fmu, tmp_path):
+    cases = tmp_path / "cases.toml"
+    cases.write_text(CASES)
+    out = tmp_path / "out"
+    proc = _start(["sweep", str(cases), "--fmu", str(plant_fmu), "--out", str(out), "--jobs", "2"])
+    _wait_for(lambda: (out / "sweep.jsonl").is_file() and (out / "sweep.jsonl").read_text().count("\n") >= 1, proc)
+    return proc, out
+
+
+@pytest.mark.slow
+def test_a_double_ctrl_c_with_two_workers_still_exits_130_with_one_line(plant_fmu, tmp_path):
+    """The second Ctrl-C, while the first one stops the pool, killed the command by the signal (exit -2)."""
+    proc, out = _started_sweep(plant_fmu, tmp_path)
+    os.killpg(proc.pid, signal.SIGINT)
+    time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    lines = [line for line in err.splitlines() if not line.startswith(PROGRESS)]
+    assert proc.returncode == 130, err
+    assert len(lines) == 1 and "interrupted after" in lines[0] and "Traceback" not in err, err
+    assert (out / "sweep.csv").is_file()
+
+
+def _children(pid: int) -> list[int]:
+    found = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as fh:
+                    fields = fh.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                found.append(int(entry))
+    return found
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads the process table from /proc")
+def test_a_sigkill_of_the_command_leaves_no_worker_and_no_traceback(plant_fmu, tmp_path):
+    """Workers of a killed command printed a BrokenPipeError traceback each; they now leave quietly at once."""
+    proc, _out = _started_sweep(plant_fmu, tmp_path)
+    workers = _children(proc.pid)
+    assert workers, "the sweep has no worker processes"
+    os.kill(proc.pid, signal.SIGKILL)
+    _, err = proc.communicate(timeout=60)
+    t0 = time.monotonic()
+    while any(os.path.exists(f"/proc/{w}") and open(f"/proc/{w}/stat").read().rsplit(")", 1)[1].split()[0] != "Z"
+              for w in workers) and time.monotonic() - t0 < 30:
+        time.sleep(0.2)
+    alive = [w for w in workers if os.path.exists(f"/proc/{w}")
+             and open(f"/proc/{w}/stat").read().rsplit(")", 1)[1].split()[0] != "Z"]
+    assert not alive, f"workers {alive} outlived the killed command"
+    assert "Traceback" not in err and "BrokenPipeError" not in err, err
