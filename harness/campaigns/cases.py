@@ -251,6 +251,9 @@ def _plant_problems(case: Case, base: Mapping) -> list[tuple[str, str]]:
         if name not in SPECS:
             found.append((f"params.{name}", f"unknown FMU parameter {name!r} (docs/model.md lists them)"))
             continue
+        if isinstance(value, int) and not isinstance(value, bool) and not _is_number(value):
+            found.append((f"params.{name}", _number_text(value)))  # the FMI Integer is 32 bits, a Real 53
+            continue
         try:
             SPECS[name].check(value)
         except ValueError as exc:

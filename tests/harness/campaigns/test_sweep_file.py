@@ -89,6 +89,7 @@ def test_valid_cases_pass_and_python_cases_can_be_checked_too():
     ("gains = {kp = 1e308}", "gains.kp", "1e+308 is out of range; allowed: [0, 1e+12]"),
     ("gains = {kp = -100.0}", "gains.kp", "wrong sign"),
     ("gains = {kp = 12345678901234567890}", "gains.kp", "beyond 2^53"),
+    ('params = {"table.viscousDamping" = 12345678901234567890}', "params.table.viscousDamping", "beyond 2^53"),
     ('experiment = "reversal"\noptions = {amplitude_deg = 1e308}', "options.amplitude_deg", "out of range"),
     ('experiment = "reversal"\noptions = {amplitude_deg = 170.0}', "options.amplitude_deg", "exceeds the drive's top speed"),
 ])
