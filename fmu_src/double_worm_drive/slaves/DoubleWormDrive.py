@@ -28,7 +28,8 @@ a wrong type) and never raises (docs/using-the-fmu.md):
 * setting a parameter after initialization: an error log; the value is ignored;
 * a call out of the FMI 2.0 order (a doStep before initialization, a second
   enterInitializationMode, ...): an error log naming the call and the state,
-  nothing changes, and the next doStep is refused (``slave_support.CallSequence``);
+  nothing changes, and the next doStep is refused (``slave_support.CallSequence``;
+  a get or a set out of order only logs: some hosts read every variable at once);
 * an empty instance name: every doStep is refused (pythonfmu passes neither the
   GUID nor the FMU type to the slave, so those cannot be checked here);
 * a serialized state is sealed with a format version and a CRC-32
