@@ -55,12 +55,13 @@ REAL_BOUNDED = [s for s in SPECS.values() if s.kind == "Real" and (s.low is not 
 @settings(max_examples=60, deadline=None)
 @given(st.sampled_from(REAL_BOUNDED), st.floats(1e-6, 1e6), st.booleans())
 def test_out_of_range_draws_always_give_the_clean_error(spec, excess, below):
+    # beyond the bound by at least 1e-9 of it: 1e11 + 1e-6 rounds back to the bound 1e11
     if below and spec.low is not None:
-        value = spec.low - excess
+        value = spec.low - max(excess, 1e-9 * abs(spec.low))
     elif spec.high is not None:
-        value = spec.high + excess
+        value = spec.high + max(excess, 1e-9 * abs(spec.high))
     else:
-        value = spec.low - excess
+        value = spec.low - max(excess, 1e-9 * abs(spec.low))
     with pytest.raises(ValueError) as info:
         DriveModel({spec.name: value})
     assert spec.name in str(info.value) and "allowed" in str(info.value)
