@@ -39,8 +39,8 @@ import pytest
 
 HERE = Path(__file__).resolve()
 SEED = 20261218
-SEQUENCES = int(os.environ.get("DWD_FUZZ_SEQUENCES", "150"))
-BATCHES = 3
+SEQUENCES = int(os.environ.get("DWD_FUZZ_SEQUENCES", "600"))
+BATCHES = 4
 CALLS_PER_SEQUENCE = 40
 SANITIZERS = ("-fsanitize=address,undefined", "-fsanitize=float-cast-overflow", "-fno-omit-frame-pointer", "-g")
 
@@ -419,7 +419,7 @@ def test_fuzz_sequences_replay_clean_under_asan_and_ubsan(sanitized_fmus, which)
     fmus, runtime = sanitized_fmus
     env = dict(os.environ, LD_PRELOAD=runtime, ASAN_OPTIONS="detect_leaks=0:abort_on_error=1",
                UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1")
-    result, done = _batch(fmus[which], SEED, 40, env=env)
+    result, done = _batch(fmus[which], SEED, 100, env=env)
     for finding in ("AddressSanitizer", "runtime error", "UndefinedBehaviorSanitizer"):
         assert finding not in done.stderr, done.stderr[-4000:]
     assert result is not None, (done.returncode, done.stderr[-3000:])
