@@ -16,6 +16,7 @@ to continue (``--resume``).
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -24,13 +25,14 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.cosim.backends import LocalBackend, load_error
+from harness.cosim.backends import LocalBackend, load_error, sigint_ignored
 from harness.campaigns.cases import Case, build_config, case_options
 from harness.campaigns.cost import tuning_cost
 from harness.cosim.master import require_fmu
 from harness.metrics.keys import REVERSAL, REVERSAL_SPIKE, SWEEP_ALIASES, with_aliases
 from harness.campaigns.tables import json_default, read_rows, save_table
 from harness.progress import ProgressCallback
+from harness.strict_json import strict
 from harness.units import ARCSEC_PER_RAD
 
 def step_response(master, config, amplitude: float, duration: float) -> dict:
@@ -177,7 +179,8 @@ def run_sweep(cases: list[Case], fmu: str | Path, backend=None, out: str | Path 
         for row in backend.map(case_task, [c.to_dict() for c in todo], fmu, designs):
             done[row["case"]] = row
             if sink is not None:
-                sink.write(json.dumps(row, default=json_default) + "\n")
+                # strict JSON (docs/results.md): NaN and infinities as null, never a bare NaN
+                sink.write(json.dumps(strict(row), default=json_default, allow_nan=False) + "\n")
                 sink.flush()
             failed += not str(row.get("status", "")).startswith("ok")
             if progress is not None:
@@ -187,9 +190,11 @@ def run_sweep(cases: list[Case], fmu: str | Path, backend=None, out: str | Path 
     finally:
         if sink is not None:
             sink.close()
-    table = pd.DataFrame([done[k] for k in keys if k in done])
-    if out is not None and len(table):
-        save_table(table, out)
+    # after a Ctrl-C, a second one must not lose the table of the finished cases
+    with sigint_ignored() if interrupted else contextlib.nullcontext():
+        table = pd.DataFrame([done[k] for k in keys if k in done])
+        if out is not None and len(table):
+            save_table(table, out)
     if interrupted:
         raise SweepInterrupted(_interrupted_text(len(done) - (len(cases) - len(todo)), len(todo), len(table), out))
     return table

@@ -22,6 +22,11 @@ PM_MIN, GM_MIN = 45.0, 6.0
 #: and worm) modes, inside RK4's stability limit 2.8; 32 steps per millisecond instead of 93.  It divides
 #: every allowed servo clock (62.5 us ... 500 us) and the 1 ms baselines' step.
 EXPERIMENT_STEP = 31.25e-6
+#: Top speed of the drive motors [rad/s]: 3000 rpm, the rated speed of the AC servo motors a worm-driven
+#: rotary table of this size uses; the table's top speed is this over the drive's total ratio.
+MOTOR_TOP_SPEED = 3000.0 * 2.0 * 3.141592653589793 / 60.0
+#: Largest reference amplitude [rad]: half a revolution either way of the start, one turn of travel.
+MAX_AMPLITUDE = 3.141592653589793
 
 
 def control_step(controller: str) -> float:

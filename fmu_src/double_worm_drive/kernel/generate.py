@@ -35,7 +35,7 @@ from .interface import (DIAGNOSTICS, MAX_COORDS, MAX_SLIPS, MAX_STATES, STE_MAX,
 __all__ = ["STE_MAX", "MAX_COORDS", "MAX_STATES", "MAX_SLIPS", "DIAGNOSTICS", "constants_fields",
            "constants_signature", "macro_name", "constants_header", "parameters_header", "write_headers"]
 
-_SOURCES = ("{constants.py (DriveConstants), layout.py, integrator.py (DIVERGENCE_BOUND, PASSIVITY_*),\n"
+_SOURCES = ("{constants.py (DriveConstants), layout.py, integrator.py (DIVERGENCE_BOUND, PASSIVITY_*, MAX_*),\n"
             "   signals.py (OUTPUTS), parameters.py (PARAMETERS)}")
 
 
@@ -107,6 +107,10 @@ def constants_header() -> str:
         "/* integrator.PASSIVITY_TOLERANCE and PASSIVITY_FLOOR [J]: the energy balance of a step */",
         f"#define PASSIVITY_TOLERANCE {_c_double(integrator.PASSIVITY_TOLERANCE)}",
         f"#define PASSIVITY_FLOOR {_c_double(integrator.PASSIVITY_FLOOR)}",
+        "/* integrator.MAX_SUBSTEPS: most internal steps of one communication step */",
+        f"#define MAX_SUBSTEPS {int(integrator.MAX_SUBSTEPS)}L",
+        "/* integrator.MAX_STEP_RATE [1/s]: most internal steps per simulated second of a parameter set */",
+        f"#define MAX_STEP_RATE {_c_double(integrator.MAX_STEP_RATE)}",
         "",
         "/* The array outputs() fills: signals.OUTPUTS in their order, then the",
         "   diagnostics equations.outputs also returns (kernel/generate.py DIAGNOSTICS). */",
