@@ -161,7 +161,7 @@ static fmi2Status step(fs_instance *fi, fmi2Real t, fmi2Real h) {
     pc_values *v = &m->values;
     double dt = v->controller_sampleTime, n = v->drive_totalRatio, motor, measured, ref, v_ref, e, u, ta, tb;
     int counts = v->encoder_motorCounts;
-    char a[FS_REAL_CHARS], b[FS_REAL_CHARS], c[FS_REAL_CHARS];
+    char a[FS_REAL_CHARS], b[FS_REAL_CHARS], c[FS_REAL_CHARS], c2[FS_REAL_CHARS];
     if (!(fabs(h - dt) <= 1e-9 * dt)) {
         fs_log(fi, fmi2Error, "doStep at t = %s s: communication step %s s differs from controller.sampleTime = %s s "
                "(the controller is discretised at its sample time)", fs_format_real(a, t), fs_format_real(b, h),
@@ -177,6 +177,14 @@ static fmi2Status step(fs_instance *fi, fmi2Real t, fmi2Real h) {
     e = ref - measured;
     u = controller_update(m, e, v_ref, motor);
     law_update(m, u, direction_of(v_ref, v->law_fadeSpeed), v->motorA_angle, v->motorB_angle, &ta, &tb);
+    if (!isfinite(measured) || !isfinite(ref) || !isfinite(e) || !isfinite(u) || !isfinite(ta) || !isfinite(tb)) {
+        /* finite inputs and parameters whose combination overflows (an angle of 1e308 quantised, a ratio of
+         * 5e-324): refuse the step; the plumbing restores the state of its start */
+        fs_log(fi, fmi2Error, "doStep at t = %s s: the controller computed a non-finite value (measured angle "
+               "%s rad, error %s rad, torque demand %s N.m): an input or parameter is beyond its physical range",
+               fs_format_real(a, t), fs_format_real(b, measured), fs_format_real(c, e), fs_format_real(c2, u));
+        return fmi2Error;
+    }
     v->motorA_torque = ta;
     v->motorB_torque = tb;
     v->controller_u = u;
@@ -187,5 +195,5 @@ static fmi2Status step(fs_instance *fi, fmi2Real t, fmi2Real h) {
 
 const fs_model fs_model_definition = {
     PC_MODEL_IDENTIFIER, PC_GUID, pc_variables, sizeof pc_variables / sizeof pc_variables[0], sizeof(pc_data),
-    initialize, step,
+    initialize, step, NULL,
 };

@@ -385,9 +385,7 @@ def test_fmi_call_sequence_fuzz(fuzz_runs, which):
     assert totals["ok_steps"] > SEQUENCES // 2 and totals["forged"] > 0, totals
 
 
-@pytest.mark.parametrize("which", ["plant", pytest.param("controller", marks=pytest.mark.xfail(
-    reason="issue 21: the native controller still outputs controller.error = inf with fmi2OK "
-           "(position_controller.c, being rewritten)", strict=False))])
+@pytest.mark.parametrize("which", ["plant", "controller"])
 def test_no_non_finite_output_after_an_ok_step(fuzz_runs, which):
     results, crashes = fuzz_runs[which]
     assert not crashes, crashes

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import ctypes
 import gc
+import math
 import inspect
 import os
 import shutil
@@ -649,3 +650,37 @@ def test_sanitizers_find_nothing(asan_fmu, native_runs, tmp_path):
 
 if __name__ == "__main__":
     sys.exit(worker(*sys.argv[1:]))
+
+
+@pytest.mark.parametrize("name, value", [("motorA.angle", 1e308), ("drive.totalRatio", 5e-324)])
+def test_a_non_finite_intermediate_refuses_the_step_and_keeps_the_state(tmp_path, name, value):
+    """Issue 21 (fuzzing): finite but extreme values overflowed to controller.error = inf with fmi2OK."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import FMU2Slave
+
+    from harness.cosim.native_build import build_native_controller
+
+    fmu = build_native_controller(tmp_path)
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu)), modelIdentifier=md.coSimulation.modelIdentifier,
+                      instanceName="c")
+    messages = []
+    slave.instantiate(loggingOn=True, callbacks=None)
+    try:
+        slave.setupExperiment(startTime=0.0)
+        if name == "drive.totalRatio":
+            slave.setReal([vr[name]], [value])
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        slave.setReal([vr["motorA.angle"]], [value if name == "motorA.angle" else 0.01])
+        before = slave.getReal([vr["controller.error"], vr["motorA.torque"]])
+        with pytest.raises(FMICallException) as err:
+            slave.doStep(0.0, 1e-3)
+        assert err.value.status == 3  # fmi2Error, not Fatal
+        after = slave.getReal([vr["controller.error"], vr["motorA.torque"]])
+        assert after == before and all(math.isfinite(x) for x in after)
+    finally:
+        slave.terminate()
+        slave.freeInstance()
