@@ -47,10 +47,10 @@ TUNE_EXAMPLE = ["tune", "--map", "--jobs", "2", "--param", "table.coulombTorque=
 #: name -> (what it is, the command after ``python``); ``{fmu}`` and ``{out}`` are filled in per run.
 JOBS = {
     "build": ("both sets of FMUs and the SSP", ["-m", "harness", "build", "--out", "{out}"]),
-    "demo": ("load-reversal table and the short matrix", ["-m", "harness", "demo", "--fmu", "{fmu}", "--out", "{out}"]),
-    "reversal": ("2 sine cycles, 4 s simulated", ["-m", "harness", "reversal", "--fmu", "{fmu}", "--out", "{out}"]),
+    "demo": ("load-reversal table and the short matrix (12 cells, industrial servo)", ["-m", "harness", "demo", "--fmu", "{fmu}", "--out", "{out}"]),
+    "reversal": ("3 sine cycles, 6 s simulated", ["-m", "harness", "reversal", "--fmu", "{fmu}", "--out", "{out}"]),
     "lost-motion": ("3 positions x 3 repeats x 2 sides", ["-m", "harness", "lost-motion", "--fmu", "{fmu}", "--out", "{out}"]),
-    "iso230": ("9 targets x 5 runs x 2 directions, 142 s simulated", ["-m", "harness", "iso230", "--fmu", "{fmu}", "--out", "{out}"]),
+    "iso230": ("9 targets x 5 runs x 2 directions, 142 s simulated at the 125 us servo clock", ["-m", "harness", "iso230", "--fmu", "{fmu}", "--out", "{out}"]),
     "preload": ("7 preloads", ["-m", "harness", "preload", "--fmu", "{fmu}", "--out", "{out}"]),
     "compare": ("the full matrix", ["-m", "harness", "compare", "--jobs", "2", "--fmu", "{fmu}", "--out", "{out}"]),
     "tune": ("the worked example of docs/tuning.md", ["-m", "harness", *TUNE_EXAMPLE, "--fmu", "{fmu}", "--out", "{out}"]),
@@ -69,6 +69,7 @@ SHOWN_OPTIONS = {"build-without-cc": " --out nocc", "reversal-python-kernel": " 
 #: name -> the micro-benchmark's command after ``python`` (run from the repository root).
 BENCHES = {
     "kernel": ["bench/bench_kernel.py"],
+    "servo": ["bench/bench_servo.py", "--fmu", "{native_fmu}"],
     "plant": ["bench/bench_plant.py", "--fmu", "{fmu}"],
     "native": ["bench/bench_native.py"],
     "sweep": ["bench/bench_sweep.py", "--fmu", "{fmu}"],
@@ -209,7 +210,9 @@ def main(argv=None) -> int:
         for name in ["build", *chosen]:
             what, template, *env = JOBS[name] if name in JOBS else (None, BENCHES[name])
             out = tmp / name
-            command = _fill(template, fmu=str(tmp / "build" / "DoubleWormDrive.fmu"), out=str(out),
+            # the jobs run the native plant, the CLI's default; the pythonfmu one is the Python-kernel row's
+            command = _fill(template, fmu=str(tmp / "build" / "native" / "DoubleWormDrive.fmu"), out=str(out),
+                            native_fmu=str(tmp / "build" / "native" / "DoubleWormDrive.fmu"),
                             nocc_fmu=str(tmp / "build-without-cc" / "DoubleWormDrive.fmu"))
             wall, code = run(command, args.out / f"{name}.log", *env)
             print(f"{name}: {duration(wall)} (exit {code})", file=sys.stderr, flush=True)
