@@ -85,7 +85,7 @@ SUFFIX_UNITS = (
 )
 
 #: Prefixes of the sweep-table columns (harness.campaigns): dropped before the lookup.
-TABLE_PREFIXES = ("gain.", "m.", "opt.", "lin.", "param.")
+TABLE_PREFIXES = ("gain.", "m.", "raw.", "opt.", "lin.", "param.")
 
 
 def _parameter_unit(name: str) -> str | None:

@@ -3,7 +3,9 @@
 :func:`run_sweep` runs a list of :class:`~harness.campaigns.cases.Case` on a
 backend (:mod:`harness.cosim.backends`) and returns a pandas DataFrame
 with one row per case: the case key, its inputs, its metrics, its run time
-(total and inside fmi2DoStep) and a status (``ok`` or ``error: <message>``).
+(total and inside fmi2DoStep) and a status: ``ok``, ``jammed`` (a positioning run whose table never
+reached a target: its figures are null under ``m.<key>`` and kept under ``raw.<key>``), ``diverged``
+(the FMU's divergence guard refused a step; ``status_reason`` says where) or ``error: <message>``.
 A failing case is a row; it never stops the sweep.
 
 Results stream to ``<out>/sweep.jsonl`` as cases finish; ``resume=True``
@@ -65,12 +67,12 @@ def run_experiment(master, case: Case) -> dict:
         return with_aliases({key: r[key] for key in REVERSAL}, SWEEP_ALIASES)
     if e == "lost-motion":
         r, _ = ex.lost_motion(master, config, [rad(p) for p in opts["positions_deg"]], repeats=int(opts["repeats"]))
-        return {"lost_motion_arcsec": r["lost_motion_arcsec"]}
+        return _with_status(r, {"lost_motion_arcsec": r["lost_motion_arcsec"]})
     if e == "iso230":
         from harness.metrics.iso230 import rotary_targets
 
         r, _ = ex.iso230_test(master, config, rotary_targets(int(opts["n_targets"])), runs=int(opts["runs"]))
-        return {f"iso_{k}_arcsec": r[k] for k in ("A", "B", "R", "E", "M")}
+        return _with_status(r, {f"iso_{k}_arcsec": r[k] for k in ("A", "B", "R", "E", "M")})
     if e == "rest":
         r, _ = tracking.hold_at_rest(master, config, rad(opts["target_deg"]), settle=opts["settle"], observe=opts["observe"])
         return {"rest_amplitude_arcsec": r["amplitude_arcsec"], "rest_period_s": r["period_s"],
@@ -80,9 +82,20 @@ def run_experiment(master, case: Case) -> dict:
     rev, _ = tracking.reversal(master, config, "sine", cycles=int(opts["sine_cycles"]))
     iso, _ = ex.iso230_test(master, config, abridged_targets(int(opts["n_targets"])), runs=int(opts["runs"]))
     cost = tuning_cost(iso["A"], rev[REVERSAL_SPIKE], st["settling_time_s"])
-    return {"iso_A_arcsec": iso["A"], "iso_B_arcsec": iso["B"], REVERSAL_SPIKE: rev[REVERSAL_SPIKE],
-            "spike_arcsec": rev[REVERSAL_SPIKE],
-            "settling_time_s": st["settling_time_s"], "overshoot_percent": st["overshoot_percent"], "cost": cost}
+    return _with_status(iso, {"iso_A_arcsec": iso["A"], "iso_B_arcsec": iso["B"], REVERSAL_SPIKE: rev[REVERSAL_SPIKE],
+                              "spike_arcsec": rev[REVERSAL_SPIKE], "settling_time_s": st["settling_time_s"],
+                              "overshoot_percent": st["overshoot_percent"], "cost": cost})
+
+
+#: Statuses of a case that ran to its end (``--resume`` keeps them; a jam or a divergence is the plant's answer).
+RAN = ("ok", "jammed", "diverged")
+#: Key of the status that :func:`run_experiment` hands :func:`run_case` beside the metrics.
+_STATUS = "_status"
+
+
+def _with_status(result: dict, metrics: dict) -> dict:
+    """``metrics`` with the positioning run's status (``"jammed"`` when the table never reached a target)."""
+    return {**metrics, _STATUS: result.get("status", "ok")}
 
 
 def abridged_targets(n: int) -> np.ndarray:
@@ -103,11 +116,21 @@ def run_case(case: Case, master) -> dict:
     try:
         if master is None:
             raise RuntimeError(load_error() or "no FMU instance on this worker")
-        for k, v in run_experiment(master, case).items():
-            row[f"m.{k}"] = v
-        row["status"] = "ok"
+        metrics = run_experiment(master, case)
+        status = metrics.pop(_STATUS, "ok")
+        for k, v in metrics.items():
+            # a jammed run's figures are not measurements: null under their keys, kept under raw.<key>
+            row[f"m.{k}"] = v if status == "ok" or isinstance(v, bool) else None
+            if status != "ok":
+                row[f"raw.{k}"] = v
+        row["status"] = status
     except Exception as exc:  # noqa: BLE001 - a failed case is a row, not the end of the sweep
-        row["status"] = "error: " + " ".join(f"{type(exc).__name__}: {exc}".split())[:500]
+        from harness.experiments.matrix import DIVERGED, diverged
+
+        row["status"] = DIVERGED if diverged(exc) else \
+            "error: " + " ".join(f"{type(exc).__name__}: {exc}".split())[:500]
+        if row["status"] == DIVERGED:
+            row["status_reason"] = " ".join(str(exc).split())[:500]
     row["runtime_s"] = time.perf_counter() - t0
     row["dostep_s"] = (master.total_step_seconds - s0) if master is not None else 0.0
     row["worker"] = os.getpid()
@@ -167,7 +190,7 @@ def run_sweep(cases: list[Case], fmu: str | Path, backend=None, out: str | Path 
             raise FileExistsError(f"{jsonl} holds the rows of an earlier sweep; continue it with --resume "
                                   "(resume=True) or choose another output folder")
         if resume:
-            done = {r["case"]: r for r in read_rows(jsonl) if r.get("case") in set(keys) and r.get("status") == "ok"}
+            done = {r["case"]: r for r in read_rows(jsonl) if r.get("case") in set(keys) and r.get("status") in RAN}
         sink = open(jsonl, "a" if resume else "w")
         if resume and sink.tell() > 0 and not jsonl.read_bytes().endswith(b"\n"):
             sink.write("\n")  # end a line torn by a killed sweep, so the next row starts its own
@@ -182,7 +205,7 @@ def run_sweep(cases: list[Case], fmu: str | Path, backend=None, out: str | Path 
                 # strict JSON (docs/results.md): NaN and infinities as null, never a bare NaN
                 sink.write(json.dumps(strict(row), default=json_default, allow_nan=False) + "\n")
                 sink.flush()
-            failed += not str(row.get("status", "")).startswith("ok")
+            failed += row.get("status") not in ("ok", "jammed")
             if progress is not None:
                 progress(len(done) - (len(cases) - len(todo)), len(todo), failed)
     except KeyboardInterrupt:

@@ -158,3 +158,20 @@ def test_sweep_jsonl_rows_are_strict_json(plant_fmu, tmp_path):
     run_sweep([Case.from_dict(FAST)], plant_fmu, _RowsBackend(), out=tmp_path)
     rows = _strict_rows(tmp_path / "sweep.jsonl")
     assert rows[0]["m.spike_arcsec"] is None and rows[0]["m.rms_arcsec"] is None and rows[0]["m.delay_s"] == 0.5
+
+
+def test_a_jammed_positioning_case_nulls_its_figures_and_keeps_them_raw(monkeypatch):
+    """Issue 21: sweep rows mark cells that are not measurements, as the matrix does."""
+    from harness.campaigns import runner
+
+    def jammed_run(master, case):
+        return {"lost_motion_arcsec": 2.0e6, runner._STATUS: "jammed"}
+
+    monkeypatch.setattr(runner, "run_experiment", jammed_run)
+
+    class Master:
+        total_step_seconds = 0.0
+
+    row = runner.run_case(Case.from_dict({**FAST, "experiment": "lost-motion"}), Master())
+    assert row["status"] == "jammed"
+    assert row["m.lost_motion_arcsec"] is None and row["raw.lost_motion_arcsec"] == 2.0e6
