@@ -53,6 +53,6 @@ def test_wheel_installs_and_runs_outside_the_checkout(tmp_path):
     for name in ("DoubleWormDrive.fmu", "PositionController.fmu", "RotaryTableLoop.ssp"):
         assert (work / "fmus" / name).is_file()
     _run([script, "reversal", "--fmu", work / "fmus" / "DoubleWormDrive.fmu", "--drive", "single-b0",
-          "--cycles", "1", "--amplitude", "0.05", "--out", work / "rev"], work)
+          "--cycles", "2", "--amplitude", "0.05", "--out", work / "rev"], work)
     result = json.loads((work / "rev" / "reversal.json").read_text())
     assert result["drive"] == "single-b0" and result["reversal_rms_arcsec"] >= 0.0

@@ -318,7 +318,23 @@ def _gain_problems(case: Case) -> list[tuple[str, str]]:
         elif not 0.0 <= value <= GAIN_MAX:
             why = " (a negative gain feeds the error back with the wrong sign)" if value < 0 else ""
             found.append((f"gains.{name}", f"{value!r} is out of range; allowed: [0, {GAIN_MAX:g}]{why}"))
+        elif controller == "industrial":
+            found += _servo_setting_problem(name, value)
     return found
+
+
+def _servo_setting_problem(name: str, value) -> list[tuple[str, str]]:
+    """The industrial servo's own range check of one setting (clock, cycles, filters, limits, window)."""
+    from double_worm_drive.control.industrial import ServoSettings
+
+    kind = {f.name: f.type for f in dataclasses.fields(ServoSettings)}[name]
+    if kind in (int, "int") and value != int(value):
+        return [(f"gains.{name}", f"{value!r} is not an integer")]
+    try:
+        dataclasses.replace(ServoSettings(), **{name: int(value) if kind in (int, "int") else float(value)}).validate()
+    except ValueError as exc:
+        return [(f"gains.{name}", str(exc))]
+    return []
 
 
 def _reference_problems(case: Case, base: Mapping) -> list[tuple[str, str]]:

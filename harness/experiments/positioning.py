@@ -48,7 +48,7 @@ def servo_report(record: np.ndarray, config: LoopConfig, read_times) -> dict:
         motors["motorB"] = record["motorB.torque"]
     hunting = standstill_hunting(record["time"], record["table.angle"] * ARCSEC_PER_RAD, read_times, HUNTING_WINDOW)
     return {"motor_duty": motor_duty(record["time"], motors, MOTOR_PEAK_TORQUE, MOTOR_RMS_TORQUE),
-            "motor_ratings_Nm": {"peak": MOTOR_PEAK_TORQUE, "rms": MOTOR_RMS_TORQUE},
+            "motor_ratings": {"peak_Nm": MOTOR_PEAK_TORQUE, "rms_Nm": MOTOR_RMS_TORQUE},
             "standstill_hunting_window_s": HUNTING_WINDOW,
             "standstill_hunting_arcsec": hunting["max"], "standstill_hunting_per_dwell_arcsec": hunting["per_dwell"]}
 

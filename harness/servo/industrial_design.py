@@ -305,7 +305,8 @@ def design(params: dict, loop: str, servo_clock: float = SERVO_CLOCK, ipo_cycles
                          standstill_window=0.5 * MAX_STANDSTILL_WINDOW, kv=0.0, speed_kp=0.0)
     meets = _meets(pm_min, gm_min)
     best, evaluated = _scan_speed_pi(base, plants, w, j, pm_min, gm_min,
-                                     [{"lowpass_frequency": lowpass} for lowpass in LOWPASS_CANDIDATES])
+                                     [{"lowpass_frequency": lowpass} for lowpass in LOWPASS_CANDIDATES
+                                      if lowpass < 0.5 / dt])  # a corner must lie below the Nyquist frequency
     if best is None:
         raise ValueError("no speed PI of the family meets the margins in both friction states")
     speed_settings, speed_m, speed_bw = best

@@ -13,7 +13,7 @@ from harness.units import KEY_UNITS, numeric_fields, unit_of
 #: command line (after --fmu/--out) -> the JSON file it writes
 RUNS = {
     "demo": ["demo", "--drives", "single-b0", "--loops", "semi", "--jobs", "1"],
-    "reversal": ["reversal", "--drive", "single-b0", "--cycles", "1"],
+    "reversal": ["reversal", "--drive", "single-b0", "--cycles", "2"],
     "lost-motion": ["lost-motion", "--drive", "single-b0", "--positions", "0", "--repeats", "1"],
     "iso230": ["iso230", "--drive", "single-b0", "--runs", "2", "--n-targets", "8"],
     "preload": ["preload", "--preloads", "1000"],
@@ -65,8 +65,10 @@ def test_every_numeric_field_has_its_unit(documents, name):
 @pytest.mark.slow
 def test_units_name_the_gains_times_and_plant_parameters(documents):
     units = documents["reversal"]["units"]
-    assert units["gains.kp"] == "N.m/rad" and units["gains.ki"] == "N.m/(rad.s)"
-    assert units["gains.kd"] == "N.m.s/rad" and units["gains.tf"] == "s"
+    # the industrial servo's settings (harness.units takes them from double_worm_drive.control)
+    assert units["gains.kv"] == "1/s" and units["gains.speed_kp"] == "N.m.s/rad" and units["gains.servo_clock"] == "s"
+    assert units["gains.feedforward.preload_force"] == "N" and units["gains.lowpass_frequency"] == "Hz"
+    assert units["servo_design.speed_loop.sliding.phase_margin_deg"] == "deg"
     assert units["time_s"] == "s" and units["step_s"] == "s" and units["reversal_spike_arcsec"] == "arcsec"
     assert units["plant.mesh.backlash"] == "m" and units["plant.drive.mode"] == "1"
     assert units["plant.solver.internalStep"] == "s"

@@ -96,7 +96,7 @@ def test_valid_cases_pass_and_python_cases_can_be_checked_too():
     ('experiment = "reversal"\noptions = {amplitude_deg = 170.0}', "options.amplitude_deg", "exceeds the drive's top speed"),
 ])
 def test_values_the_physics_cannot_run_are_refused_before_any_case(tmp_path, entry, key, match):
-    path = _file(tmp_path, f'[[case]]\ngains = {{kp = 200.0}}\n[[case]]\n{entry}\n', base='[base]\ndrive = "single-b0"\n')
+    path = _file(tmp_path, f'[[case]]\ngains = {{kp = 200.0}}\n[[case]]\n{entry}\n', base='[base]\ndrive = "single-b0"\ncontroller = "pid"\n')
     with pytest.raises(ValueError) as err:
         load_cases(path, validate=True)
     text = str(err.value)
@@ -137,3 +137,18 @@ def test_a_zip_that_is_not_an_fmu_is_refused_by_the_argument_check(tmp_path, cap
     assert main(["sweep", str(path), "--fmu", str(fake), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "is not an FMU: it has no modelDescription.xml" in err[0], err
+
+
+@pytest.mark.parametrize("entry, key, match", [
+    ("gains = {servo_clock = 1e-3}", "gains.servo_clock", "servo_clock"),
+    ("gains = {ipo_cycles = 2.5}", "gains.ipo_cycles", "not an integer"),
+    ("gains = {lowpass_frequency = 5000.0}", "gains.lowpass_frequency", "below the Nyquist"),
+    ("gains = {standstill_window = 1e-6}", "gains.standstill_window", "0.05 arcsec"),
+])
+def test_industrial_servo_settings_are_checked_before_any_case(tmp_path, entry, key, match):
+    """Issue 18, bad input: every servo parameter is refused in a sweep file with its case and key."""
+    path = _file(tmp_path, f'[[case]]\n[[case]]\n{entry}\n', base='[base]\ndrive = "single-b0"\ncontroller = "industrial"\n')
+    with pytest.raises(ValueError) as err:
+        load_cases(path, validate=True)
+    text = str(err.value)
+    assert f"case 2 of 2 ([[case]] 2): {key}: " in text and match in text

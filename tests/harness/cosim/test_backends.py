@@ -7,7 +7,7 @@ from harness.campaigns.cases import grid
 from harness.campaigns.runner import run_sweep
 from harness.cosim.backends import DaskBackend
 
-FAST = {"drive": "single-b0", "loop": "semi", "experiment": "step", "options": {"duration": 0.05}}
+FAST = {"drive": "single-b0", "loop": "semi", "controller": "pid", "experiment": "step", "options": {"duration": 0.05}}
 
 
 def _ours(tmp):

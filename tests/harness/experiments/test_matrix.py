@@ -68,7 +68,7 @@ def test_a_jammed_cell_keeps_its_raw_figure_under_its_own_key(plant_fmu, monkeyp
     with Master(plant_fmu) as master:
         row = measure_cell(master, "single-b5", "semi", TINY)
     assert row["status"] == "jammed" and finished(row)
-    assert row["experiment_status"] == {"lost_motion": "jammed", "reversal": "ok"}
+    assert row["experiment_status"] == {"lost_motion": "jammed", "reversal": "ok", "load_reversal": "ok"}
     assert row["lost_motion_arcsec"] is None
     raw = row["raw_figures"]["lost_motion_arcsec"]
     assert raw == row["raw"]["lost_motion"]["lost_motion_arcsec"] and math.isfinite(raw)
@@ -96,15 +96,15 @@ def test_tables_mark_jammed_and_diverged_figures_and_explain_the_mark():
     text = format_matrix([ok, jam, div])
     lines = text.splitlines()
     jam_line = next(x for x in lines if x.startswith("ebias-b20"))
-    assert jam_line.split()[2:] == ["-26.84", "95.06", "107", "17.69", "jammed", "jammed", "jammed"]
+    assert jam_line.split()[2:] == ["-26.84", "95.06", "107", "17.69", "—", "—", "jammed", "jammed", "jammed"]
     div_line = next(x for x in lines if x.startswith("double-b0"))
-    assert div_line.split()[2:] == ["-4.07", "diverged", "diverged", "diverged", "9.35", "5.82", "8.70"]
+    assert div_line.split()[2:] == ["-4.07", "diverged", "diverged", "diverged", "—", "—", "9.35", "5.82", "8.70"]
     assert "2093304" not in text  # the raw figure is in the JSON, not the table
     assert any(x.startswith("jammed: the table stopped farther from a target than the final approach (3 mrad, "
                             "619 arcsec)") for x in lines)
     assert any(x.startswith("diverged: the FMU refused a step") for x in lines)
     md = format_matrix([ok, jam], markdown=True)
-    assert "| ebias-b20 | semi | -26.84 | 95.06 | 107 | 17.69 | jammed | jammed | jammed |" in md
+    assert "| ebias-b20 | semi | -26.84 | 95.06 | 107 | 17.69 | — | — | jammed | jammed | jammed |" in md
     assert md.splitlines()[-1].startswith("jammed: ") and "diverged:" not in md
     assert "jammed" not in format_matrix([ok])  # no mark, no note
 
@@ -128,7 +128,7 @@ def test_a_step_refused_by_the_divergence_guard_is_a_diverged_cell(plant_fmu, mo
     with Master(plant_fmu) as master:
         row = measure_cell(master, "single-b0", "semi", TINY)
     assert row["status"] == "diverged" and not finished(row)
-    assert row["experiment_status"] == {"lost_motion": "ok", "reversal": "diverged"}
+    assert row["experiment_status"] == {"lost_motion": "ok", "reversal": "diverged", "load_reversal": "ok"}
     assert row["reversal_spike_arcsec"] is None and row["lost_motion_arcsec"] is not None
     assert "reversal: FMU call failed at step 12" in row["status_reason"]
     assert not diverged(SimulationError("FMU initialization failed: diverged", None, None, []))

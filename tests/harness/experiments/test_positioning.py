@@ -96,7 +96,7 @@ def test_run_status_marks_a_table_that_never_began_its_final_approach():
 
 def test_a_table_held_by_its_bearing_is_jammed_and_a_free_one_is_not(master):
     """Lost motion at 10 deg with a breakaway torque no motor can overcome: the table stays at 0 (36000 arcsec)."""
-    config = make_config("single-b5", "semi", step=1e-3)
+    config = make_config("single-b5", "semi", step=1e-3, controller="pid")
     free, _ = lost_motion(master, config, [math.radians(10.0)], repeats=1)
     assert free["status"] == "ok" and free["largest_miss_arcsec"] < 100.0
     config.plant.update({"table.coulombTorque": 1e6, "table.staticTorque": 1e6})
