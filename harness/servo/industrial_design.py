@@ -30,7 +30,7 @@ import control as ct
 import numpy as np
 from double_worm_drive.constants import drive_constants
 from double_worm_drive.control.feedforward import for_plant
-from double_worm_drive.control.filters import BiquadState, band_stop, first_order_lowpass, lag_coefficient, second_order_lowpass
+from double_worm_drive.control.filters import band_stop, first_order_lowpass, lag_coefficient, second_order_lowpass
 from double_worm_drive.control.industrial import MAX_STANDSTILL_WINDOW, ServoSettings
 from double_worm_drive.linearisation import damping_matrix, stiffness_matrix
 from double_worm_drive.model import DriveModel

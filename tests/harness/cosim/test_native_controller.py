@@ -666,7 +666,6 @@ def test_a_non_finite_intermediate_refuses_the_step_and_keeps_the_state(tmp_path
     vr = {v.name: v.valueReference for v in md.modelVariables}
     slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu)), modelIdentifier=md.coSimulation.modelIdentifier,
                       instanceName="c")
-    messages = []
     slave.instantiate(loggingOn=True, callbacks=None)
     try:
         slave.setupExperiment(startTime=0.0)

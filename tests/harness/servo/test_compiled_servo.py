@@ -10,7 +10,6 @@ reference path (``loop._run_industrial``: fmpy and the Python servo) bit for bit
 from __future__ import annotations
 
 import ctypes
-import dataclasses
 import math
 import struct
 
