@@ -21,6 +21,15 @@ def _file(tmp_path, text, base=BASE):
     return path
 
 
+def _refusal(tmp_path, second_case: str, first_case: str = "gains = {kp = 200.0}\n",
+             base: str = '[base]\ndrive = "single-b0"\ncontroller = "pid"\n') -> str:
+    """The one-line error of a two-case file whose second case is ``second_case`` (nothing runs)."""
+    path = _file(tmp_path, f'[[case]]\n{first_case}[[case]]\n{second_case}\n', base=base)
+    with pytest.raises(ValueError) as err:
+        load_cases(path, validate=True)
+    return str(err.value)
+
+
 def test_a_sweep_file_whose_third_case_is_bad_runs_no_case_and_writes_nothing(plant_fmu, tmp_path, capsys):
     cases = _file(tmp_path, '[[case]]\n[[case]]\ngains = {kp = 300.0}\n[[case]]\ndrive = "no-such-drive"\n'
                             '[[case]]\ngains = {kp = 500.0}\n')
@@ -54,10 +63,7 @@ def test_a_sweep_file_whose_third_case_is_bad_runs_no_case_and_writes_nothing(pl
     ('gains = {kp = 200.0}', "case", "duplicate of case 1"),
 ])
 def test_each_bad_key_is_named_with_its_case(tmp_path, entry, key, match):
-    path = _file(tmp_path, f'[[case]]\ngains = {{kp = 200.0}}\n[[case]]\n{entry}\n', base='[base]\ndrive = "single-b0"\ncontroller = "pid"\n')
-    with pytest.raises(ValueError) as err:
-        load_cases(path, validate=True)
-    text = str(err.value)
+    text = _refusal(tmp_path, entry)
     assert "\n" not in text
     assert f"case 2 of 2 ([[case]] 2): {key}: " in text and match in text
 
@@ -96,10 +102,7 @@ def test_valid_cases_pass_and_python_cases_can_be_checked_too():
     ('experiment = "reversal"\noptions = {amplitude_deg = 170.0}', "options.amplitude_deg", "exceeds the drive's top speed"),
 ])
 def test_values_the_physics_cannot_run_are_refused_before_any_case(tmp_path, entry, key, match):
-    path = _file(tmp_path, f'[[case]]\ngains = {{kp = 200.0}}\n[[case]]\n{entry}\n', base='[base]\ndrive = "single-b0"\ncontroller = "pid"\n')
-    with pytest.raises(ValueError) as err:
-        load_cases(path, validate=True)
-    text = str(err.value)
+    text = _refusal(tmp_path, entry)
     assert "\n" not in text
     assert f"case 2 of 2 ([[case]] 2): {key}: " in text and match in text, text
 
@@ -147,8 +150,5 @@ def test_a_zip_that_is_not_an_fmu_is_refused_by_the_argument_check(tmp_path, cap
 ])
 def test_industrial_servo_settings_are_checked_before_any_case(tmp_path, entry, key, match):
     """Issue 18, bad input: every servo parameter is refused in a sweep file with its case and key."""
-    path = _file(tmp_path, f'[[case]]\n[[case]]\n{entry}\n', base='[base]\ndrive = "single-b0"\ncontroller = "industrial"\n')
-    with pytest.raises(ValueError) as err:
-        load_cases(path, validate=True)
-    text = str(err.value)
+    text = _refusal(tmp_path, entry, first_case="", base='[base]\ndrive = "single-b0"\ncontroller = "industrial"\n')
     assert f"case 2 of 2 ([[case]] 2): {key}: " in text and match in text
