@@ -62,7 +62,7 @@ def _servo_units() -> dict:
     from double_worm_drive.control.feedforward import FEEDFORWARD_UNITS
     from double_worm_drive.control.industrial import SETTING_UNITS
 
-    return {**FEEDFORWARD_UNITS, **SETTING_UNITS}
+    return {**FEEDFORWARD_UNITS, **SETTING_UNITS, "torque_limit": SETTING_UNITS["torque_limit_a"]}
 
 
 KEY_UNITS.update(_servo_units())

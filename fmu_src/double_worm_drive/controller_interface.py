@@ -2,16 +2,30 @@
 
 These names are a released interface of ``PositionController.fmu``: keep
 them.  Pure standard library.
+
+``controller.kind`` 2 is the industrial servo (:mod:`double_worm_drive.control.industrial`).
+Its settings are the parameters ``servo.<setting>`` and ``feedforward.<constant>`` (camel
+case), written from the settings' schema, except the few that the baselines already name
+(:data:`SHARED_SETTINGS`: the clock is ``controller.sampleTime``, the loop ``feedback.loop``
+...).  :func:`servo_settings` and :func:`servo_parameters` are the one mapping between the
+two, used by the FMUs and by the harness.
 """
 from __future__ import annotations
 
 import math
+from dataclasses import fields
+
+from .control.feedforward import FeedForward
+from .control.industrial import SERVO_MAX_CYCLES, ServoSettings
 
 #: (name, kind, unit, default, (low, high) or choices, description)
 PARAMETERS = (
-    ("controller.kind", "Integer", "1", 0, (0, 1), "0: position PID; 1: P position loop around a PI velocity loop"),
-    ("controller.sampleTime", "Real", "s", 1e-3, (0.0, None), "Sample time T of the discretisation; must equal the communication step"),
-    ("controller.torqueLimit", "Real", "N.m", 20.0, (0.0, None), "Saturation of the total torque demand u"),
+    ("controller.kind", "Integer", "1", 0, (0, 2),
+     "0: position PID; 1: P position loop around a PI velocity loop; 2: industrial servo (servo.*, feedforward.*)"),
+    ("controller.sampleTime", "Real", "s", 1e-3, (0.0, None),
+     "Sample time T of the discretisation (kind 2: the servo clock, 62.5e-6 ... 5e-4 s); must equal the "
+     "communication step"),
+    ("controller.torqueLimit", "Real", "N.m", 20.0, (0.0, None), "Saturation of the total torque demand u (kinds 0, 1)"),
     ("controller.antiwindup", "Integer", "1", 0, (0, 1), "0: clamping (conditional integration); 1: back-calculation"),
     ("pid.kp", "Real", "N.m/rad", 0.0, (0.0, None), "PID proportional gain (kind 0), per rad of table-angle error"),
     ("pid.ki", "Real", "N.m/(rad.s)", 0.0, (0.0, None), "PID integral gain (kind 0)"),
@@ -41,7 +55,52 @@ PARAMETERS = (
     ("reference.frequency", "Real", "Hz", 0.5, (0.0, None), "Frequency of the built-in sine"),
     ("reference.startTime", "Real", "s", 0.0, (None, None), "Start of the built-in sine or step"),
 )
-STRICT_POSITIVE = {"controller.sampleTime", "controller.torqueLimit", "drive.totalRatio", "pid.tf", "sync.tf"}
+
+#: ServoSettings fields and FeedForward constants that the parameters above already name.
+SHARED_SETTINGS = {"servo_clock": "controller.sampleTime", "loop": "feedback.loop", "motors": "feedback.motors",
+                   "total_ratio": "drive.totalRatio", "motor_counts": "encoder.motorCounts",
+                   "table_counts": "encoder.tableCounts", "torque_limit_a": "motorA.torqueLimit",
+                   "torque_limit_b": "motorB.torqueLimit"}
+SHARED_FEEDFORWARD = {"n_chains": "feedback.motors", "total_ratio": "drive.totalRatio"}
+#: Integer settings with their ranges in the parameter table (ServoSettings.validate checks the rest).
+_INTEGER_RANGES = {"ipo_cycles": (1, SERVO_MAX_CYCLES), "jerk_cycles": (1, SERVO_MAX_CYCLES),
+                   "symmetrisation_delay": (0, SERVO_MAX_CYCLES)}
+
+
+def _camel(name: str) -> str:
+    head, *rest = name.split("_")
+    return head + "".join(part[:1].upper() + part[1:] for part in rest)
+
+
+def _setting_rows(cls, prefix: str, shared: dict) -> tuple[dict, tuple]:
+    """(field -> parameter name, parameter rows) of a settings dataclass, from its schema."""
+    names, rows = dict(shared), []
+    defaults = cls()
+    for f in fields(cls):
+        if f.name in shared or f.name == "feedforward":
+            continue
+        name = f"{prefix}.{_camel(f.name)}"
+        names[f.name] = name
+        default = getattr(defaults, f.name)
+        kind = "Integer" if isinstance(default, int) else "Real"
+        rng = _INTEGER_RANGES.get(f.name, (None, None))
+        doc = f.metadata["doc"]
+        rows.append((name, kind, f.metadata["unit"], default, rng, f"{doc[:1].upper()}{doc[1:]} (kind 2)"))
+    return names, tuple(rows)
+
+
+#: ServoSettings field -> parameter, and FeedForward constant -> parameter.
+SERVO_NAMES, _SERVO_ROWS = _setting_rows(ServoSettings, "servo", SHARED_SETTINGS)
+FEEDFORWARD_NAMES, _FEEDFORWARD_ROWS = _setting_rows(FeedForward, "feedforward", SHARED_FEEDFORWARD)
+#: The industrial servo's parameters.  They follow the outputs in value-reference order, so that the
+#: released variables keep their value references.
+SERVO_PARAMETERS = (
+    ("motorA.torqueLimit", "Real", "N.m", 20.0, (0.0, None), "Peak torque of motor A (kind 2)"),
+    ("motorB.torqueLimit", "Real", "N.m", 20.0, (0.0, None), "Peak torque of motor B (kind 2, double drives)"),
+) + _SERVO_ROWS + _FEEDFORWARD_ROWS
+ALL_PARAMETERS = PARAMETERS + SERVO_PARAMETERS
+STRICT_POSITIVE = {"controller.sampleTime", "controller.torqueLimit", "drive.totalRatio", "pid.tf", "sync.tf",
+                   "motorA.torqueLimit", "motorB.torqueLimit"}
 INPUTS = (("motorA.angle", "rad", "Motor A angle (plant output)"), ("motorB.angle", "rad", "Motor B angle (plant output)"),
           ("table.angle", "rad", "Table angle (plant output)"),
           ("reference.angle", "rad", "Table angle set point (reference.source 0)"),
@@ -52,9 +111,35 @@ OUTPUTS = (("motorA.torque", "N.m", "Motor A torque command"), ("motorB.torque",
            ("controller.error", "rad", "Set point minus measured table angle"))
 
 
+def servo_settings(values: dict) -> ServoSettings:
+    """The industrial servo's settings from the parameter values (by name)."""
+    def value(name, default):
+        return int(values[name]) if isinstance(default, int) else float(values[name])
+
+    servo_defaults, ff_defaults = ServoSettings(), FeedForward()
+    ff = FeedForward(**{f: value(n, getattr(ff_defaults, f)) for f, n in FEEDFORWARD_NAMES.items()})
+    return ServoSettings(feedforward=ff, **{f: value(n, getattr(servo_defaults, f)) for f, n in SERVO_NAMES.items()})
+
+
+def servo_parameters(settings: ServoSettings) -> dict:
+    """The parameter values (by name) of the industrial servo ``settings``, with ``controller.kind`` 2.
+
+    Raises ``ValueError`` when the inverse model's chains or ratio differ from the servo's, which share
+    one parameter each.
+    """
+    p = {"controller.kind": 2, **{n: getattr(settings, f) for f, n in SERVO_NAMES.items()}}
+    for f, n in FEEDFORWARD_NAMES.items():
+        v = getattr(settings.feedforward, f)
+        if n in p and p[n] != v:
+            raise ValueError(f"the inverse model's {f} = {v!r} differs from the servo's {n} = {p[n]!r}; "
+                             "the controller FMU has one parameter for both")
+        p[n] = v
+    return p
+
+
 def validate(values: dict) -> None:
-    """Raise ValueError naming the first parameter outside its range."""
-    for name, kind, unit, _default, rng, _desc in PARAMETERS:
+    """Raise ValueError naming the first parameter outside its range (kind 2: and the servo's settings)."""
+    for name, kind, unit, _default, rng, _desc in ALL_PARAMETERS:
         v = values[name]
         if kind == "Integer":
             lo, hi = rng
@@ -68,3 +153,6 @@ def validate(values: dict) -> None:
             if bad:
                 allowed = "> 0" if name in STRICT_POSITIVE else (f">= {lo}" if lo is not None else "finite")
                 raise ValueError(f"parameter {name} = {v!r} [{unit}] out of range; allowed: {allowed}")
+    if int(values["controller.kind"]) == 2:
+        servo_settings(values).validate({**SERVO_NAMES, **{f"feedforward.{f}": n
+                                                            for f, n in FEEDFORWARD_NAMES.items()}})

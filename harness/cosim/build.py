@@ -44,6 +44,7 @@ from double_worm_drive.parameters import PARAMETERS
 from double_worm_drive.signals import CALCULATED, INPUTS, OUTPUTS
 
 from harness.cosim.dependencies import ALL_PARAMETERS, initial_dependencies, output_dependencies
+from harness.servo.defaults import control_step
 
 #: The installed physics package, the source of every FMU.
 PHYSICS_PACKAGE = Path(double_worm_drive.__file__).resolve().parent
@@ -72,6 +73,7 @@ UNITS = {
     "1/s": {"s": -1},
     "Hz": {"s": -1},
     "N.m/(rad.s)": {"kg": 1, "m": 2, "s": -3, "rad": -1},
+    "m/rad": {"m": 1, "rad": -1},
 }
 
 #: Display units (FMI 2.0 section 2.2.2: value_display = factor * value + offset) offered per unit:
@@ -90,8 +92,10 @@ DISPLAY_UNIT_OF = {
 
 #: The SSP's closed loop: drive and loop of harness.servo.drives, built-in reference, stop time [s].
 LOOP_DRIVE = ("double", "semi")
-#: The controller FMU runs the 1 kHz baselines (the industrial servo runs in the harness, natively compiled)
-LOOP_CONTROLLER = "pid"
+#: The controller FMU runs the industrial servo (controller.kind 2), the harness's default, at its servo clock:
+#: the SSP's communication step
+LOOP_CONTROLLER = "industrial"
+LOOP_STEP = control_step(LOOP_CONTROLLER)
 LOOP_REFERENCE = {"source": 1, "amplitude": 0.00872664625997165, "frequency": 0.5, "startTime": 0.0}  # 0.5 deg
 LOOP_STOP = 1.0
 
@@ -339,7 +343,7 @@ def _patched_copy(raw: Path, target: Path, meta: dict, default_experiment: dict 
 
 
 def _controller_meta() -> dict[str, dict]:
-    from double_worm_drive.controller_interface import INPUTS as C_IN, OUTPUTS as C_OUT, PARAMETERS as C_PAR
+    from double_worm_drive.controller_interface import ALL_PARAMETERS as C_PAR, INPUTS as C_IN, OUTPUTS as C_OUT
 
     meta: dict[str, dict] = {}
     for name, kind, unit, _default, (lo, hi), _desc in C_PAR:
@@ -372,7 +376,8 @@ def loop_configuration():
 
 def build_ssp(out_dir: Path, plant: Path, controller: Path) -> Path:
     """Write ``RotaryTableLoop.ssp``: SystemStructure.ssd and both FMUs under resources/."""
-    from harness.cosim.controller_fmu import parameters, system_structure
+    from harness.cosim.controller_fmu import system_structure
+    from harness.servo.fmu_parameters import parameters
 
     config = loop_configuration()
     ssd = system_structure(config.plant, parameters(config, LOOP_REFERENCE), LOOP_STOP)

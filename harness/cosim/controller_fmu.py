@@ -1,8 +1,6 @@
-"""PositionController.fmu parameters from a harness loop configuration, and the SSP that wires the loop.
+"""The SSP that wires the closed loop of the plant and PositionController.fmu.
 
-:func:`parameters` maps a :class:`harness.servo.loop.LoopConfig` (gains from the
-python-control design, torque law, encoders, limits) onto the controller
-FMU's parameters, so the FMU runs the same controller as the harness.
+The controller's parameters come from :func:`harness.servo.fmu_parameters.parameters`.
 :func:`system_structure` writes the SSD of ``RotaryTableLoop.ssp``: the plant
 and controller FMUs, their connections and one parameter set
 (``initialValues``) holding the plant parameters and the controller
@@ -11,9 +9,6 @@ parameters.
 from __future__ import annotations
 
 from xml.sax.saxutils import quoteattr
-
-from harness.servo.laws import DirectionSplit, ElectricalBias, SingleMotor, SynchronizedPair
-from harness.servo.loop import LoopConfig
 
 #: Component names in the SSD (interfaces: SSP users address variables as ``component.variable``).
 PLANT_COMPONENT = "plant"
@@ -29,40 +24,6 @@ CONNECTIONS = (
     (PLANT_COMPONENT, "motorB.angle", CONTROLLER_COMPONENT, "motorB.angle"),
     (PLANT_COMPONENT, "table.angle", CONTROLLER_COMPONENT, "table.angle"),
 )
-
-
-def parameters(config: LoopConfig, reference: dict | None = None) -> dict:
-    """Controller FMU parameters [SI] for ``config``; ``reference`` adds reference.* parameters."""
-    p = {"controller.sampleTime": config.step, "controller.torqueLimit": config.torque_limit,
-         "controller.antiwindup": 0 if config.antiwindup == "clamping" else 1,
-         "feedback.loop": 0 if config.loop == "semi" else 1, "feedback.motors": config.motors,
-         "drive.totalRatio": config.total_ratio, "encoder.motorCounts": config.motor_counts,
-         "encoder.tableCounts": config.table_counts, "law.fadeSpeed": config.ff_fade_speed}
-    if config.cascade is not None:
-        p.update({"controller.kind": 1, "cascade.kv": config.cascade.kv, "cascade.kpv": config.cascade.kp_v,
-                  "cascade.kiv": config.cascade.ki_v})
-    else:
-        g = config.gains
-        p.update({"controller.kind": 0, "pid.kp": g.kp, "pid.ki": g.ki, "pid.kd": g.kd, "pid.tf": g.tf,
-                  "pid.kff": config.k_ff})
-    law = config.law
-    if isinstance(law, SingleMotor):
-        p["law.kind"] = 0
-    elif isinstance(law, DirectionSplit):
-        p.update({"law.kind": 1, "law.holdTorque": law.hold_torque, "law.dragTorque": law.drag_torque})
-    elif isinstance(law, ElectricalBias):
-        p.update({"law.kind": 2, "law.biasTorque": law.bias_torque, "law.fadeTorque": law.fade_torque or 0.0})
-    elif isinstance(law, SynchronizedPair):
-        if law.offset != 0.0 or law.torque_limit != config.torque_limit:
-            raise ValueError("the controller FMU's synchronised pair has offset 0 and the loop's torque limit")
-        g = law.gains
-        p.update({"law.kind": 3, "law.holdTorque": law.hold_torque, "law.dragTorque": law.drag_torque,
-                  "sync.kp": g.kp, "sync.ki": g.ki, "sync.kd": g.kd, "sync.tf": g.tf})
-    else:
-        raise ValueError(f"no controller-FMU equivalent of torque law {law!r}")
-    if reference:
-        p.update({f"reference.{k}": v for k, v in reference.items()})
-    return p
 
 
 def _value(v) -> str:

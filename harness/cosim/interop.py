@@ -196,6 +196,18 @@ def _unpacked(ssp: str | Path, work: Path) -> Path:
     return target
 
 
+def libcosim_clock(reference, step: float):
+    """``reference`` read at the time libcosim hands an FMU at t_k: k h in whole nanoseconds, divided by 1e9.
+
+    libcosim counts time in nanoseconds and converts it to seconds by a division, which differs from
+    k h in the last bit at about one step in seven.  A controller's built-in sine reads that time, and a
+    one-bit difference in its set point can move a quantised encoder by one count; the harness loop read
+    at this clock repeats the libcosim loop bit for bit.
+    """
+    nanoseconds = int(round(step * 1e9))
+    return lambda t: reference(round(t / step) * nanoseconds / 1e9)
+
+
 def run_ssp_libcosim(ssp: str | Path, step: float, stop: float, outputs) -> dict:
     """The SSP's closed loop in libcosim; ``outputs`` as ``(instance, name)``; values at t_1 ... t_n."""
     from libcosimpy.CosimExecution import CosimExecution

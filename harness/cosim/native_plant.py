@@ -306,7 +306,8 @@ def build_native_plant(out_dir: Path, extra_cflags: Sequence[str] = (), win64: b
 
 def native_system_structure(plant_overrides: dict | None = None) -> str:
     """The SSD of :func:`harness.cosim.build.build_ssp` (the same loop), with ``plant_overrides`` on the plant."""
-    from harness.cosim.controller_fmu import parameters, system_structure
+    from harness.cosim.controller_fmu import system_structure
+    from harness.servo.fmu_parameters import parameters
 
     config = loop_configuration()
     return system_structure({**config.plant, **(plant_overrides or {})}, parameters(config, LOOP_REFERENCE),

@@ -2,12 +2,10 @@
 
 A cell is one named drive (:data:`harness.servo.drives.DRIVES`) in one loop
 (``"semi"`` or ``"full"``) under the default servo of that loop
-(:data:`harness.servo.defaults.DEFAULT_CONTROLLER`): in the semi-closed loop
-the position PID on the motor encoder (collocated, 240 rad/s bandwidth), in
-the fully closed loop the P-PI cascade
-(:class:`harness.servo.controllers.CascadeController`: position from the
-table encoder, velocity from the motor encoder), both designed by
-python-control for PM >= 45 deg and GM >= 6 dB at a 1 kHz servo rate.
+(:data:`harness.servo.defaults.DEFAULT_CONTROLLER`): the industrial servo at its
+125 us clock in both loops (:mod:`double_worm_drive.control.industrial`, designed
+by :mod:`harness.servo.industrial_design` for PM >= 45 deg and GM >= 6 dB);
+``controllers`` adds the 1 kHz baselines (``pid``, ``cascade``).
 :func:`measure_cell` runs the three experiments on it; :func:`compare` runs a
 list of cells on a campaign backend (:mod:`harness.cosim.backends`: one
 reused FMU instance per process; Ctrl-C stops the workers at once) and never

@@ -301,7 +301,8 @@ def design(params: dict, loop: str, servo_clock: float = SERVO_CLOCK, ipo_cycles
     model = DriveModel(params)
     ff = for_plant(model.constants, model.outputs()["wormA.force"])
     base = ServoSettings(servo_clock=dt, ipo_cycles=ipo_cycles, loop=loop_index, motors=chains, total_ratio=big_n,
-                         current_time=CURRENT_TIME, speed_filter_time=dt, feedforward=ff, torque_limit=torque_limit,
+                         current_time=CURRENT_TIME, speed_filter_time=dt, feedforward=ff, torque_limit_a=torque_limit,
+                         torque_limit_b=torque_limit,
                          standstill_window=0.5 * MAX_STANDSTILL_WINDOW, kv=0.0, speed_kp=0.0)
     meets = _meets(pm_min, gm_min)
     best, evaluated = _scan_speed_pi(base, plants, w, j, pm_min, gm_min,

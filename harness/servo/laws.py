@@ -1,9 +1,11 @@
-"""Torque-distribution laws: controller output u [N.m] -> (motorA.torque, motorB.torque).
+"""Torque-distribution laws of the 1 kHz baselines: controller output u [N.m] -> (motorA.torque, motorB.torque).
 
-Each law is a callable ``law(u, direction, outputs) -> (T_A, T_B)`` where
-``direction`` in [-1, +1] is the sign of the commanded table velocity (faded
-near standstill if the loop asks for it, see ``LoopConfig.ff_fade_speed``) and
-``outputs`` the plant outputs of the current communication point.
+Each law here is a parameter set with its design from the plant (``for_plant``);
+its stepping is the specification's ``double_worm_drive.controller.Law``, which the
+controller FMU runs and the harness steps through the FMU's parameters
+(:mod:`harness.servo.fmu_parameters`).  ``direction`` in [-1, +1] below is the
+sign of the commanded table velocity (faded near standstill if the loop asks for
+it, see ``LoopConfig.ff_fade_speed``).
 
 * :class:`SingleMotor` — conventional drive (``drive.mode = 0``): T_A = u.
 * :class:`DirectionSplit` — mechanically preloaded double worm drive: motor
@@ -37,20 +39,17 @@ near standstill if the loop asks for it, see ``LoopConfig.ff_fade_speed``) and
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from double_worm_drive.elements import worm_lead, worm_pitch_radius
 
-from harness.servo.controllers import DiscretePID, PIDGains
-from harness.servo.encoders import MOTOR_COUNTS, quantize
+from harness.servo.controllers import PIDGains
+from harness.servo.encoders import MOTOR_COUNTS
 
 
 @dataclass(frozen=True)
 class SingleMotor:
     """Conventional drive: all of u on motor A."""
-
-    def __call__(self, u: float, direction: int = 0, outputs=None) -> tuple[float, float]:
-        return u, 0.0
 
 
 @dataclass(frozen=True)
@@ -59,10 +58,6 @@ class DirectionSplit:
 
     hold_torque: float = 0.0
     drag_torque: float = 0.0
-
-    def __call__(self, u: float, direction: int = 0, outputs=None) -> tuple[float, float]:
-        drag = direction * self.drag_torque
-        return max(u, 0.0) + self.hold_torque + drag, min(u, 0.0) - self.hold_torque + drag
 
     @classmethod
     def for_plant(cls, params: dict, worm_preload_force: float) -> "DirectionSplit":
@@ -81,17 +76,8 @@ class ElectricalBias:
     bias_torque: float
     fade_torque: float | None = None
 
-    def bias(self, u: float) -> float:
-        if self.fade_torque is None:
-            return self.bias_torque
-        return self.bias_torque * max(0.0, 1.0 - abs(u) / self.fade_torque)
 
-    def __call__(self, u: float, direction: int = 0, outputs=None) -> tuple[float, float]:
-        tb = self.bias(u)
-        return 0.5 * u + tb, 0.5 * u - tb
-
-
-@dataclass
+@dataclass(frozen=True)
 class SynchronizedPair:
     """Common torque u/2 on both motors plus a differential torque that holds their relative angle.
 
@@ -108,20 +94,6 @@ class SynchronizedPair:
     motor_counts: int = MOTOR_COUNTS
     hold_torque: float = 0.0
     drag_torque: float = 0.0
-    _pid: DiscretePID = field(init=False, repr=False)
-
-    def __post_init__(self):
-        self._pid = DiscretePID(self.gains, self.dt, u_max=self.torque_limit)
-
-    def reset(self) -> None:
-        self._pid.reset()
-
-    def __call__(self, u: float, direction: int = 0, outputs=None) -> tuple[float, float]:
-        rel = (quantize(outputs["motorA.angle"], self.motor_counts)
-               - quantize(outputs["motorB.angle"], self.motor_counts)) / self.total_ratio
-        d = self._pid.step(self.offset - rel) + self.hold_torque
-        common = 0.5 * u + direction * self.drag_torque
-        return common + d, common - d
 
     @classmethod
     def for_plant(cls, motor_inertia: float, total_ratio: float, bandwidth: float = 200.0,

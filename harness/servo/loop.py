@@ -1,14 +1,16 @@
-"""Closed position loop around the plant FMU: reference, encoder, PID, torque distribution.
+"""Closed position loop around the plant FMU: reference, encoders, controller, torque distribution.
 
 ``run_loop`` drives a :class:`harness.cosim.master.Master` with a callback that, at
-every communication point t_k = k h, reads the plant outputs, forms the
-measured table angle (semi- or fully closed loop, quantised encoders), steps
-the controller and maps its output through the torque-distribution law.  The
-controller is a position PID (``LoopConfig.gains``) or, when
-``LoopConfig.cascade`` is given, a P position loop around a PI velocity loop
-on motor A's encoder (:class:`harness.servo.controllers.CascadeController`).  The
-returned record is the master's structured array with ``reference``,
-``measured``, ``u`` and ``load`` columns added.
+every communication point t_k = k h, reads the plant outputs and steps the
+controller.  The 1 kHz baselines (a position PID, ``LoopConfig.gains``, or with
+``LoopConfig.cascade`` a P position loop around a PI velocity loop, and the
+torque-distribution law) are the controller FMU's own axis
+(``double_worm_drive.control.axis``), built from the FMU parameters of the
+configuration (:mod:`harness.servo.fmu_parameters`): the harness runs what
+PositionController.fmu runs.  The industrial servo runs its compiled C twin
+(:mod:`harness.servo.compiled_servo`) or, as the reference path, the Python
+specification.  The returned record is the master's structured array with
+``reference``, ``measured``, ``u`` and ``load`` columns added.
 """
 from __future__ import annotations
 
@@ -16,15 +18,14 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
-from double_worm_drive.controller import direction_of
+from double_worm_drive.control.axis import axis_for
+from double_worm_drive.control.industrial import IndustrialServo, ServoSettings
+from double_worm_drive.controller_interface import ALL_PARAMETERS
 from numpy.lib import recfunctions as rfn
 
-from double_worm_drive.control.industrial import IndustrialServo, ServoSettings
-
-from harness.servo.controllers import CascadeController, CascadeGains, DiscretePID, PIDGains
-from harness.servo.encoders import MOTOR_COUNTS, TABLE_COUNTS, feedback_angle, motor_angle
+from harness.servo.controllers import CascadeGains, PIDGains
+from harness.servo.encoders import MOTOR_COUNTS, TABLE_COUNTS
 from harness.servo.references import Reference
-
 
 
 @dataclass
@@ -32,7 +33,7 @@ class LoopConfig:
     """A closed-loop configuration: gains, feedback, limits and torque law."""
 
     gains: PIDGains
-    law: Callable
+    law: object  #: torque law of the baselines (harness.servo.laws), None for the industrial servo
     loop: str = "full"
     total_ratio: float = 240.0
     torque_limit: float = 20.0
@@ -72,15 +73,10 @@ class LoopConfig:
 
             report = asdict(self.servo)
             report["feedforward"] = dict(report["feedforward"])
+            if self.servo.torque_limit_a == self.servo.torque_limit_b:
+                report["torque_limit"] = self.servo.torque_limit_a  # deprecated alias for one release (CHANGELOG)
             return report
         return dict(vars(self.cascade if self.cascade is not None else self.gains))
-
-    def controller(self):
-        """A fresh controller for this configuration (PID or cascade)."""
-        if self.cascade is not None:
-            return CascadeController(self.cascade, self.step, u_max=self.torque_limit, antiwindup=self.antiwindup)
-        return DiscretePID(self.gains, self.step, u_max=self.torque_limit, antiwindup=self.antiwindup,
-                           k_ff=self.k_ff)
 
 
 def run_loop(master, config: LoopConfig, reference: Reference, stop_time: float,
@@ -100,37 +96,36 @@ def run_loop(master, config: LoopConfig, reference: Reference, stop_time: float,
             except CompilerMissing as exc:
                 _warn_once(f"warning: the industrial servo steps in Python (about 10 times slower): {exc}")
         return _run_industrial(master, config, reference, stop_time, load, progress)
-    controller = config.controller()
-    if hasattr(config.law, "reset"):
-        config.law.reset()
     if config.delay not in (0, 1):
         raise ValueError(f"delay must be 0 or 1 samples, not {config.delay!r}")
+    from harness.servo.fmu_parameters import parameters
+
+    axis = axis_for(_with_defaults(parameters(config)))
     extra = {"reference": [], "reference_speed": [], "measured": [], "u": [], "load": []}
-    last_motor = []
     pending = [(0.0, 0.0)]
+    feed = {"reference.angle": 0.0, "reference.speed": 0.0}
 
     def inputs(t, y):
         ref, v_ref = reference(t)
-        meas = feedback_angle(y, config.loop, config.total_ratio, config.motor_counts, config.table_counts,
-                              config.motors)
-        if config.cascade is not None:
-            motor = motor_angle(y, config.total_ratio, config.motor_counts, config.motors)
-            speed = (motor - last_motor[0]) / config.step if last_motor else 0.0
-            last_motor[:] = [motor]
-            u = controller.step(ref - meas, v_ref, speed)
-        else:
-            u = controller.step(ref - meas, v_ref)
-        direction = direction_of(v_ref, config.ff_fade_speed)
-        ta, tb = config.law(u, direction, y)
+        feed["reference.angle"], feed["reference.speed"] = ref, v_ref
+        for name in ("motorA.angle", "motorB.angle", "table.angle"):
+            feed[name] = y[name]
+        ta, tb, u, ref, error = axis.step(t, feed)
         if config.delay:
             (ta, tb), pending[0] = pending[0], (ta, tb)
         tl = load(t) if load is not None else 0.0
-        for key, val in (("reference", ref), ("reference_speed", v_ref), ("measured", meas), ("u", u), ("load", tl)):
+        for key, val in (("reference", ref), ("reference_speed", v_ref), ("measured", ref - error), ("u", u),
+                         ("load", tl)):
             extra[key].append(val)
         return {"motorA.torque": ta, "motorB.torque": tb, "table.loadTorque": tl}
 
     data = master.run(stop_time, config.step, inputs, parameters=config.plant, progress=progress)
     return rfn.append_fields(data, list(extra), [np.array(v) for v in extra.values()], usemask=False)
+
+
+def _with_defaults(values: dict) -> dict:
+    """Every controller FMU parameter: ``values`` over the interface's defaults."""
+    return {**{row[0]: row[3] for row in ALL_PARAMETERS}, **values}
 
 
 _WARNED: set = set()

@@ -8,5 +8,8 @@ is the text the compiled twin follows line for line:
   speed and acceleration, with the worm efficiencies by power-flow direction;
 * :mod:`.industrial`: the servo itself (interpolator, fine interpolation,
   position and speed loops, relative-angle loop of the double drive, per-motor
-  limits, quadrant-error and backlash compensation, current-loop lag).
+  limits, quadrant-error and backlash compensation, current-loop lag);
+* :mod:`.schema`: the settings' units and meanings, one definition each;
+* :mod:`.axis`: the controller FMU's parameter values -> the stepped axis (baselines or
+  the industrial servo), what PositionController.fmu and the harness run.
 """

@@ -32,28 +32,29 @@ import math
 from dataclasses import dataclass, fields
 
 from ..friction import stribeck_limit
+from .schema import setting, units
 
 
 @dataclass(frozen=True)
 class FeedForward:
     """Constants of the inverse model (SI; angles and speeds of the table unless named for the motor)."""
 
-    n_chains: int = 1            #: worm chains driving the table (1 or 2)
-    total_ratio: float = 240.0   #: N, motor angle per table angle [1]
-    motor_inertia: float = 0.0   #: J_m, motor + worm of one chain [kg.m2]
-    motor_damping: float = 0.0   #: c_m, viscous loss of one chain's motor and worm [N.m.s/rad]
-    load_inertia: float = 0.0    #: J_load, table plus the small gears and wheels referred to the table [kg.m2]
-    bearing_coulomb: float = 0.0  #: table bearing Coulomb torque [N.m]
-    bearing_static: float = 0.0  #: table bearing breakaway torque [N.m]
-    bearing_stribeck: float = 1e-3  #: table bearing Stribeck speed [rad/s]
-    bearing_viscous: float = 0.0  #: table bearing viscous friction [N.m.s/rad]
-    lead: float = 0.0015         #: a = r_wh / i_w, worm lead per radian [m/rad]
-    pitch_radius: float = 0.0286  #: r_w, worm pitch radius [m]
-    sliding_ratio: float = 0.0286  #: r_w cos(lambda): sliding speed per worm speed [m/rad]
-    friction: float = 0.0        #: mu / cos(alpha_n), sliding [1]
-    static_friction: float = 0.0  #: mu_s / cos(alpha_n), at rest [1]
-    stribeck_velocity: float = 0.01  #: worm Stribeck sliding velocity [m/s]
-    preload_force: float = 0.0   #: P0, worm-mesh force of chain A at rest from the preload [N] (B carries -P0)
+    n_chains: int = setting(1, '1', 'worm chains driving the table (1 or 2)')
+    total_ratio: float = setting(240.0, '1', 'N, motor angle per table angle')
+    motor_inertia: float = setting(0.0, 'kg.m2', 'J_m, motor + worm of one chain')
+    motor_damping: float = setting(0.0, 'N.m.s/rad', "c_m, viscous loss of one chain's motor and worm")
+    load_inertia: float = setting(0.0, 'kg.m2', 'J_load, table plus the small gears and wheels referred to the table')
+    bearing_coulomb: float = setting(0.0, 'N.m', 'table bearing Coulomb torque')
+    bearing_static: float = setting(0.0, 'N.m', 'table bearing breakaway torque')
+    bearing_stribeck: float = setting(1e-3, 'rad/s', 'table bearing Stribeck speed')
+    bearing_viscous: float = setting(0.0, 'N.m.s/rad', 'table bearing viscous friction')
+    lead: float = setting(0.0015, 'm/rad', 'a = r_wh / i_w, worm lead per radian')
+    pitch_radius: float = setting(0.0286, 'm', 'r_w, worm pitch radius')
+    sliding_ratio: float = setting(0.0286, 'm/rad', 'r_w cos(lambda): sliding speed per worm speed')
+    friction: float = setting(0.0, '1', 'mu / cos(alpha_n), sliding')
+    static_friction: float = setting(0.0, '1', 'mu_s / cos(alpha_n), at rest')
+    stribeck_velocity: float = setting(0.01, 'm/s', 'worm Stribeck sliding velocity')
+    preload_force: float = setting(0.0, 'N', 'P0, worm-mesh force of chain A at rest from the preload (B carries -P0)')
 
     def scaled(self, gain: float) -> "FeedForward":
         """The same drive with every torque term scaled by ``gain`` (0 switches the feed-forward off)."""
@@ -65,12 +66,7 @@ class FeedForward:
 
 
 #: Unit of every constant of :class:`FeedForward` (for reports).
-FEEDFORWARD_UNITS = {
-    "n_chains": "1", "total_ratio": "1", "motor_inertia": "kg.m2", "motor_damping": "N.m.s/rad",
-    "load_inertia": "kg.m2", "bearing_coulomb": "N.m", "bearing_static": "N.m", "bearing_stribeck": "rad/s",
-    "bearing_viscous": "N.m.s/rad", "lead": "m/rad", "pitch_radius": "m", "sliding_ratio": "m/rad",
-    "friction": "1", "static_friction": "1", "stribeck_velocity": "m/s", "preload_force": "N",
-}
+FEEDFORWARD_UNITS = units(FeedForward)
 
 
 def faded_sign(v: float, v_fade: float) -> float:

@@ -43,12 +43,13 @@ Pure standard library; the C twin (``c/industrial_servo.c``) follows it line for
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 
+from ..controller import quantize
 from .feedforward import FeedForward, motor_torques
+from .schema import setting, units
 from .filters import BiquadState, band_stop, first_order_lowpass, lag_coefficient, second_order_lowpass
 
-TWO_PI = 2.0 * math.pi
 #: Longest IPO period, jerk filter and symmetrisation delay [clocks] (the C twin's buffers).
 SERVO_MAX_CYCLES = 64
 #: Largest standstill window [rad]: 0.05 arcsec, a floor on the reversal value B.
@@ -59,50 +60,63 @@ MAX_STANDSTILL_WINDOW = 0.05 * math.pi / (180.0 * 3600.0)
 class ServoSettings:
     """Settings of the industrial servo (SI; speeds and angles referred to the table, torques per motor)."""
 
-    servo_clock: float = 125e-6       #: T_s, position and speed loop clock [s]
-    ipo_cycles: int = 8               #: servo clocks per IPO period [1] (IPO period = ipo_cycles T_s)
-    jerk_cycles: int = 8              #: IPO periods of the moving-average jerk filter [1] (1: none)
-    loop: int = 0                     #: 0 semi-closed (motor encoders), 1 fully closed (table encoder)
-    motors: int = 2                   #: motors on the table: 1 (conventional drive) or 2 (double drive)
-    total_ratio: float = 240.0        #: N, motor angle per table angle [1]
-    motor_counts: int = 2 ** 20       #: motor encoder counts per revolution
-    table_counts: int = 2 ** 26       #: table encoder counts per revolution
-    kv: float = 50.0                  #: position-loop gain Kv [1/s]
-    speed_kp: float = 0.0             #: speed PI gain [N.m.s/rad]: total torque per table speed error
-    speed_tn: float = 0.01            #: speed PI integral time Tn [s] (0: P only)
-    speed_filter_time: float = 0.0    #: actual-speed PT1 filter [s] (0: none)
-    lowpass_frequency: float = 0.0    #: PT2 current-set-point low-pass [Hz] (0: none)
-    lowpass_damping: float = 0.7      #: its damping [1]
-    notch1_frequency: float = 0.0     #: band-stop 1 [Hz] (0: none)
-    notch1_width: float = 0.3         #: its pole damping [1]
-    notch1_depth: float = 0.0         #: its gain at the notch [1]
-    notch2_frequency: float = 0.0     #: band-stop 2 [Hz] (0: none)
-    notch2_width: float = 0.3
-    notch2_depth: float = 0.0
-    current_time: float = 125e-6      #: current loop's equivalent time constant [s] (two 62.5 us current cycles)
-    symmetrisation_time: float = 0.0  #: PT1 of the position set point [s]: the speed loop's equivalent time constant
-    symmetrisation_delay: int = 0     #: whole clocks of delay of the position set point [1]
-    speed_feedforward: float = 1.0    #: speed feed-forward weight [1]
-    feedforward: FeedForward = field(default_factory=FeedForward)  #: inverse model (torque feed-forward)
-    qec_amplitude: float = 0.0        #: quadrant-error injection into the speed set point [rad/s]
-    qec_time: float = 0.0             #: its decay time [s]
-    relative_kv: float = 0.0          #: relative-angle loop, P on (phi_A - phi_B)/N [1/s]
-    relative_kp: float = 0.0          #: relative-angle loop, PI on its rate [N.m.s/rad] per motor
-    relative_tn: float = 0.0          #: its integral time [s] (0: P only)
-    torque_limit: float = 20.0        #: peak torque of each motor [N.m]
-    standstill_window: float = 0.0    #: integrator hold window [rad], at most MAX_STANDSTILL_WINDOW
-    backlash_compensation: float = 0.0  #: MD32450-style reversal offset of the set point, total [rad]
-    backlash_ramp_time: float = 0.01  #: time over which the offset is switched [s]
+    servo_clock: float = setting(125e-6, 's', 'T_s, position and speed loop clock')
+    ipo_cycles: int = setting(8, '1', 'servo clocks per IPO period (IPO period = ipo_cycles T_s)')
+    jerk_cycles: int = setting(8, '1', 'IPO periods of the moving-average jerk filter (1: none)')
+    loop: int = setting(0, '1', '0 semi-closed (motor encoders), 1 fully closed (table encoder)')
+    motors: int = setting(2, '1', 'motors on the table: 1 (conventional drive) or 2 (double drive)')
+    total_ratio: float = setting(240.0, '1', 'N, motor angle per table angle')
+    motor_counts: int = setting(2 ** 20, '1', 'motor encoder counts per revolution')
+    table_counts: int = setting(2 ** 26, '1', 'table encoder counts per revolution')
+    kv: float = setting(50.0, '1/s', 'position-loop gain Kv')
+    speed_kp: float = setting(0.0, 'N.m.s/rad', 'speed PI gain: total torque per table speed error')
+    speed_tn: float = setting(0.01, 's', 'speed PI integral time Tn (0: P only)')
+    speed_filter_time: float = setting(0.0, 's', 'actual-speed PT1 filter (0: none)')
+    lowpass_frequency: float = setting(0.0, 'Hz', 'PT2 current-set-point low-pass (0: none)')
+    lowpass_damping: float = setting(0.7, '1', 'damping of the PT2 low-pass')
+    notch1_frequency: float = setting(0.0, 'Hz', 'band-stop 1 (0: none)')
+    notch1_width: float = setting(0.3, '1', 'pole damping (width) of band-stop 1')
+    notch1_depth: float = setting(0.0, '1', 'gain of band-stop 1 at its centre')
+    notch2_frequency: float = setting(0.0, 'Hz', 'band-stop 2 (0: none)')
+    notch2_width: float = setting(0.3, '1', 'pole damping (width) of band-stop 2')
+    notch2_depth: float = setting(0.0, '1', 'gain of band-stop 2 at its centre')
+    current_time: float = setting(125e-6, 's', "current loop's equivalent time constant (two 62.5 us current cycles)")
+    symmetrisation_time: float = setting(0.0, 's', "PT1 of the position set point: the speed loop's equivalent "
+                                                   "time constant")
+    symmetrisation_delay: int = setting(0, '1', 'whole clocks of delay of the position set point')
+    speed_feedforward: float = setting(1.0, '1', 'speed feed-forward weight')
+    feedforward: FeedForward = setting(unit='1', doc='inverse model (torque feed-forward)', factory=FeedForward)
+    qec_amplitude: float = setting(0.0, 'rad/s', 'quadrant-error injection into the speed set point')
+    qec_time: float = setting(0.0, 's', 'decay time of the quadrant-error injection')
+    relative_kv: float = setting(0.0, '1/s', 'relative-angle loop, P on (phi_A - phi_B)/N')
+    relative_kp: float = setting(0.0, 'N.m.s/rad', 'relative-angle loop, PI on its rate, per motor')
+    relative_tn: float = setting(0.0, 's', 'integral time of the relative-angle PI (0: P only)')
+    torque_limit_a: float = setting(20.0, 'N.m', 'peak torque of motor A')
+    torque_limit_b: float = setting(20.0, 'N.m', 'peak torque of motor B (double drives)')
+    standstill_window: float = setting(0.0, 'rad', 'speed-integrator hold window, at most 0.05 arcsec')
+    backlash_compensation: float = setting(0.0, 'rad', 'MD32450-style reversal offset of the set point, total')
+    backlash_ramp_time: float = setting(0.01, 's', 'time over which the offset is switched')
 
-    def validate(self) -> None:
-        """Raise ``ValueError`` naming the first setting out of its range."""
+    def validate(self, names: dict | None = None) -> None:
+        """Raise ``ValueError`` naming the first setting out of its range.
+
+        ``names`` maps a setting to the name the message gives it (the controller FMU's parameter);
+        the inverse model's constants are ``feedforward.<name>``.  The C twin is ``servo_check``.
+        """
+        names = names or {}
+
         def bad(name, value, allowed):
-            raise ValueError(f"servo setting {name} = {value!r} is out of range; allowed: {allowed}")
+            raise ValueError(f"servo setting {names.get(name, name)} = {value!r} is out of range; "
+                             f"allowed: {allowed}")
 
         for f in fields(self):
             v = getattr(self, f.name)
             if isinstance(v, float) and not math.isfinite(v):
                 bad(f.name, v, "a finite number")
+        for f in fields(self.feedforward):
+            v = getattr(self.feedforward, f.name)
+            if isinstance(v, float) and not math.isfinite(v):
+                bad(f"feedforward.{f.name}", v, "a finite number")
         if not self.servo_clock > 0.0:
             bad("servo_clock", self.servo_clock, "> 0 s")
         if not 62.5e-6 * (1 - 1e-12) <= self.servo_clock <= 500e-6 * (1 + 1e-12):
@@ -120,7 +134,7 @@ class ServoSettings:
             bad("motors", self.motors, "1 or 2")
         if not isinstance(self.symmetrisation_delay, int) or not 0 <= self.symmetrisation_delay <= SERVO_MAX_CYCLES:
             bad("symmetrisation_delay", self.symmetrisation_delay, f"an integer 0 ... {SERVO_MAX_CYCLES}")
-        for name in ("total_ratio", "torque_limit"):
+        for name in ("total_ratio", "torque_limit_a", "torque_limit_b"):
             if not getattr(self, name) > 0.0:
                 bad(name, getattr(self, name), "> 0")
         for name in ("kv", "speed_kp", "speed_tn", "speed_filter_time", "current_time", "symmetrisation_time",
@@ -133,30 +147,21 @@ class ServoSettings:
         if not 0.0 <= self.standstill_window <= MAX_STANDSTILL_WINDOW:
             bad("standstill_window", self.standstill_window, f"0 ... {MAX_STANDSTILL_WINDOW!r} rad (0.05 arcsec)")
         # the filters check their own frequencies against the Nyquist frequency and their damping
-        first_order_lowpass(self.speed_filter_time, self.servo_clock, "speed_filter_time")
-        first_order_lowpass(self.symmetrisation_time, self.servo_clock, "symmetrisation_time")
-        second_order_lowpass(self.lowpass_frequency, self.lowpass_damping, self.servo_clock, "lowpass_frequency")
-        band_stop(self.notch1_frequency, self.notch1_width, self.notch1_depth, self.servo_clock, "notch1_frequency")
-        band_stop(self.notch2_frequency, self.notch2_width, self.notch2_depth, self.servo_clock, "notch2_frequency")
+        first_order_lowpass(self.speed_filter_time, self.servo_clock,
+                            names.get("speed_filter_time", "speed_filter_time"))
+        first_order_lowpass(self.symmetrisation_time, self.servo_clock,
+                            names.get("symmetrisation_time", "symmetrisation_time"))
+        second_order_lowpass(self.lowpass_frequency, self.lowpass_damping, self.servo_clock,
+                             names.get("lowpass_frequency", "lowpass_frequency"))
+        band_stop(self.notch1_frequency, self.notch1_width, self.notch1_depth, self.servo_clock,
+                  names.get("notch1_frequency", "notch1_frequency"))
+        band_stop(self.notch2_frequency, self.notch2_width, self.notch2_depth, self.servo_clock,
+                  names.get("notch2_frequency", "notch2_frequency"))
         lag_coefficient(self.current_time, self.servo_clock)
 
 
 #: Unit of every setting (for reports; angles and speeds at the table, torques per motor).
-SETTING_UNITS = {
-    "servo_clock": "s", "ipo_cycles": "1", "jerk_cycles": "1", "loop": "1", "motors": "1", "total_ratio": "1",
-    "motor_counts": "1", "table_counts": "1", "kv": "1/s", "speed_kp": "N.m.s/rad", "speed_tn": "s",
-    "speed_filter_time": "s", "lowpass_frequency": "Hz", "lowpass_damping": "1", "notch1_frequency": "Hz",
-    "notch1_width": "1", "notch1_depth": "1", "notch2_frequency": "Hz", "notch2_width": "1", "notch2_depth": "1",
-    "current_time": "s", "symmetrisation_time": "s", "symmetrisation_delay": "1", "speed_feedforward": "1",
-    "qec_amplitude": "rad/s", "qec_time": "s", "relative_kv": "1/s", "relative_kp": "N.m.s/rad", "relative_tn": "s",
-    "torque_limit": "N.m", "standstill_window": "rad", "backlash_compensation": "rad", "backlash_ramp_time": "s",
-}
-
-
-def quantize(angle: float, counts_per_rev: int) -> float:
-    """Nearest whole encoder count [rad]."""
-    inc = TWO_PI / counts_per_rev
-    return inc * math.floor(angle / inc + 0.5)
+SETTING_UNITS = units(ServoSettings)
 
 
 def clip(x: float, low: float, high: float) -> float:
@@ -332,11 +337,13 @@ class IndustrialServo:
             self.last_relative = relative
             rel_error = -s.relative_kv * relative - rel_rate
             d = s.relative_kp * rel_error + self.relative_integral
-            base_a = clip(ff_a + d, -s.torque_limit, s.torque_limit)
-            base_b = clip(ff_b - d, -s.torque_limit, s.torque_limit)
+            limit_a = s.torque_limit_a
+            limit_b = s.torque_limit_b
+            base_a = clip(ff_a + d, -limit_a, limit_a)
+            base_b = clip(ff_b - d, -limit_b, limit_b)
             half = 0.5 * fb
-            low = max(-s.torque_limit - base_a, -s.torque_limit - base_b)
-            high = min(s.torque_limit - base_a, s.torque_limit - base_b)
+            low = max(-limit_a - base_a, -limit_b - base_b)
+            high = min(limit_a - base_a, limit_b - base_b)
             common = clip(half, low, high)
             saturated = common != half
             rel_saturated = base_a != ff_a + d or base_b != ff_b - d
@@ -346,7 +353,7 @@ class IndustrialServo:
             cmd_b = base_b + common
         else:
             total = ff_a + fb
-            cmd_a = clip(total, -s.torque_limit, s.torque_limit)
+            cmd_a = clip(total, -s.torque_limit_a, s.torque_limit_a)
             cmd_b = 0.0
             saturated = cmd_a != total
         if not holding and not (saturated and speed_error * fb > 0.0):

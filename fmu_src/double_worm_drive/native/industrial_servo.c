@@ -8,6 +8,7 @@
 
 #include <math.h>
 #include <stddef.h>
+#include <stdio.h>
 #include <string.h>
 
 #define PI 3.14159265358979323846 /* == math.pi */
@@ -143,13 +144,112 @@ static double clip(double x, double low, double high) {
 
 static int sign_of(double x) { return x > 0.0 ? 1 : (x < 0.0 ? -1 : 0); }
 
+/* --- ServoSettings.validate, in its order ------------------------------------------------------ */
+#define MAX_STANDSTILL_WINDOW (0.05 * PI / (180.0 * 3600.0))
+
+/* filters._check for a filter at `frequency` [Hz] with `damping`: 0 if it lies below the Nyquist frequency. */
+static int filter_refused(double frequency, double damping, double dt, char *allowed, size_t size) {
+    double nyquist = 1.0 / (2.0 * dt);
+    if (!(frequency > 0.0 && frequency < nyquist)) {
+        snprintf(allowed, size, "a frequency in (0, %.17g) Hz, below the Nyquist frequency of the clock", nyquist);
+        return 1;
+    }
+    if (!(damping >= 0.0 && isfinite(damping))) {
+        snprintf(allowed, size, "a finite damping >= 0");
+        return 1;
+    }
+    return 0;
+}
+
+const char *servo_check(const servo_settings *s, char *allowed, size_t size) {
+    const servo_feedforward *f = &s->feedforward;
+    const double reals[] = {s->servo_clock, s->total_ratio, s->kv, s->speed_kp, s->speed_tn, s->speed_filter_time,
+                            s->lowpass_frequency, s->lowpass_damping, s->notch1_frequency, s->notch1_width,
+                            s->notch1_depth, s->notch2_frequency, s->notch2_width, s->notch2_depth, s->current_time,
+                            s->symmetrisation_time, s->speed_feedforward, s->qec_amplitude, s->qec_time,
+                            s->relative_kv, s->relative_kp, s->relative_tn, s->torque_limit_a, s->torque_limit_b,
+                            s->standstill_window, s->backlash_compensation, s->backlash_ramp_time};
+    static const char *const real_names[] = {
+        "servo_clock", "total_ratio", "kv", "speed_kp", "speed_tn", "speed_filter_time", "lowpass_frequency",
+        "lowpass_damping", "notch1_frequency", "notch1_width", "notch1_depth", "notch2_frequency", "notch2_width",
+        "notch2_depth", "current_time", "symmetrisation_time", "speed_feedforward", "qec_amplitude", "qec_time",
+        "relative_kv", "relative_kp", "relative_tn", "torque_limit_a", "torque_limit_b", "standstill_window",
+        "backlash_compensation", "backlash_ramp_time"};
+    const double ff[] = {f->total_ratio, f->motor_inertia, f->motor_damping, f->load_inertia, f->bearing_coulomb,
+                         f->bearing_static, f->bearing_stribeck, f->bearing_viscous, f->lead, f->pitch_radius,
+                         f->sliding_ratio, f->friction, f->static_friction, f->stribeck_velocity, f->preload_force};
+    static const char *const ff_names[] = {
+        "feedforward.total_ratio", "feedforward.motor_inertia", "feedforward.motor_damping",
+        "feedforward.load_inertia", "feedforward.bearing_coulomb", "feedforward.bearing_static",
+        "feedforward.bearing_stribeck", "feedforward.bearing_viscous", "feedforward.lead",
+        "feedforward.pitch_radius", "feedforward.sliding_ratio", "feedforward.friction",
+        "feedforward.static_friction", "feedforward.stribeck_velocity", "feedforward.preload_force"};
+    const double non_negative[] = {s->kv, s->speed_kp, s->speed_tn, s->speed_filter_time, s->current_time,
+                                   s->symmetrisation_time, s->qec_time, s->relative_kv, s->relative_kp,
+                                   s->relative_tn, s->backlash_compensation, s->lowpass_damping, s->notch1_depth,
+                                   s->notch2_depth};
+    static const char *const non_negative_names[] = {
+        "kv", "speed_kp", "speed_tn", "speed_filter_time", "current_time", "symmetrisation_time", "qec_time",
+        "relative_kv", "relative_kp", "relative_tn", "backlash_compensation", "lowpass_damping", "notch1_depth",
+        "notch2_depth"};
+    const double dt = s->servo_clock;
+    size_t i;
+    for (i = 0; i < sizeof reals / sizeof reals[0]; i++)
+        if (!isfinite(reals[i])) return snprintf(allowed, size, "a finite number"), real_names[i];
+    for (i = 0; i < sizeof ff / sizeof ff[0]; i++)
+        if (!isfinite(ff[i])) return snprintf(allowed, size, "a finite number"), ff_names[i];
+    if (!(dt > 0.0)) return snprintf(allowed, size, "> 0 s"), "servo_clock";
+    if (!(62.5e-6 * (1 - 1e-12) <= dt && dt <= 500e-6 * (1 + 1e-12)))
+        return snprintf(allowed, size, "62.5e-6 ... 5e-4 s"), "servo_clock";
+    if (s->ipo_cycles < 1) return snprintf(allowed, size, "an integer >= 1"), "ipo_cycles";
+    if (s->jerk_cycles < 1) return snprintf(allowed, size, "an integer >= 1"), "jerk_cycles";
+    if (s->motor_counts < 1) return snprintf(allowed, size, "an integer >= 1"), "motor_counts";
+    if (s->table_counts < 1) return snprintf(allowed, size, "an integer >= 1"), "table_counts";
+    if (s->ipo_cycles > SERVO_MAX_CYCLES) return snprintf(allowed, size, "1 ... %d", SERVO_MAX_CYCLES), "ipo_cycles";
+    if (s->jerk_cycles > SERVO_MAX_CYCLES)
+        return snprintf(allowed, size, "1 ... %d", SERVO_MAX_CYCLES), "jerk_cycles";
+    if (s->loop != 0 && s->loop != 1) return snprintf(allowed, size, "0 (semi-closed) or 1 (fully closed)"), "loop";
+    if (s->motors != 1 && s->motors != 2) return snprintf(allowed, size, "1 or 2"), "motors";
+    if (s->symmetrisation_delay < 0 || s->symmetrisation_delay > SERVO_MAX_CYCLES)
+        return snprintf(allowed, size, "an integer 0 ... %d", SERVO_MAX_CYCLES), "symmetrisation_delay";
+    if (!(s->total_ratio > 0.0)) return snprintf(allowed, size, "> 0"), "total_ratio";
+    if (!(s->torque_limit_a > 0.0)) return snprintf(allowed, size, "> 0"), "torque_limit_a";
+    if (!(s->torque_limit_b > 0.0)) return snprintf(allowed, size, "> 0"), "torque_limit_b";
+    for (i = 0; i < sizeof non_negative / sizeof non_negative[0]; i++)
+        if (!(non_negative[i] >= 0.0)) return snprintf(allowed, size, ">= 0"), non_negative_names[i];
+    if (!(s->backlash_ramp_time > 0.0)) return snprintf(allowed, size, "> 0 s"), "backlash_ramp_time";
+    if (!(0.0 <= s->standstill_window && s->standstill_window <= MAX_STANDSTILL_WINDOW))
+        return snprintf(allowed, size, "0 ... %.17g rad (0.05 arcsec)", MAX_STANDSTILL_WINDOW), "standstill_window";
+    /* the filters: time constants >= 0 were checked; their corners must lie below the Nyquist frequency */
+    if (s->speed_filter_time > 0.0 && filter_refused(1.0 / (2.0 * PI * s->speed_filter_time), 1.0, dt, allowed, size))
+        return "speed_filter_time";
+    if (s->symmetrisation_time > 0.0 &&
+        filter_refused(1.0 / (2.0 * PI * s->symmetrisation_time), 1.0, dt, allowed, size))
+        return "symmetrisation_time";
+    if (s->lowpass_frequency != 0.0 && filter_refused(s->lowpass_frequency, s->lowpass_damping, dt, allowed, size))
+        return "lowpass_frequency";
+    if (s->notch1_frequency != 0.0) {
+        if (!(s->notch1_width > 0.0)) return snprintf(allowed, size, "a width (pole damping) > 0"), "notch1_frequency";
+        if (!(0.0 <= s->notch1_depth && s->notch1_depth <= 1.0))
+            return snprintf(allowed, size, "a depth in [0, 1]"), "notch1_frequency";
+        if (filter_refused(s->notch1_frequency, s->notch1_width, dt, allowed, size)) return "notch1_frequency";
+    }
+    if (s->notch2_frequency != 0.0) {
+        if (!(s->notch2_width > 0.0)) return snprintf(allowed, size, "a width (pole damping) > 0"), "notch2_frequency";
+        if (!(0.0 <= s->notch2_depth && s->notch2_depth <= 1.0))
+            return snprintf(allowed, size, "a depth in [0, 1]"), "notch2_frequency";
+        if (filter_refused(s->notch2_frequency, s->notch2_width, dt, allowed, size)) return "notch2_frequency";
+    }
+    return NULL;
+}
+
 int servo_init(industrial_servo *m, const servo_settings *s) {
     double dt = s->servo_clock;
     if (s->ipo_cycles < 1 || s->ipo_cycles > SERVO_MAX_CYCLES || s->jerk_cycles < 1 ||
         s->jerk_cycles > SERVO_MAX_CYCLES || s->symmetrisation_delay < 0 || s->symmetrisation_delay > SERVO_MAX_CYCLES)
         return 1;
     memset(m, 0, sizeof *m);
-    m->s = *s;
+    memcpy(&m->s, s, sizeof *s); /* with its padding: check_state compares the bytes */
     m->speed_filter = first_order_lowpass(s->speed_filter_time, dt);
     m->relative_filter = m->speed_filter;
     m->symmetrisation = first_order_lowpass(s->symmetrisation_time, dt);
@@ -284,16 +384,18 @@ void servo_step(industrial_servo *m, double ipo_angle, double ipo_speed, double 
     motor_torques(&s->feedforward, speed, accel, &ff_a, &ff_b);
     if (s->motors == 2) {
         double rel_rate = biquad_step(&m->relative_state, (relative - m->last_relative) / dt);
-        double rel_error, d, base_a, base_b, half, low, high, common;
+        double rel_error, d, limit_a, limit_b, base_a, base_b, half, low, high, common;
         int rel_saturated;
         m->last_relative = relative;
         rel_error = -s->relative_kv * relative - rel_rate;
         d = s->relative_kp * rel_error + m->relative_integral;
-        base_a = clip(ff_a + d, -s->torque_limit, s->torque_limit);
-        base_b = clip(ff_b - d, -s->torque_limit, s->torque_limit);
+        limit_a = s->torque_limit_a;
+        limit_b = s->torque_limit_b;
+        base_a = clip(ff_a + d, -limit_a, limit_a);
+        base_b = clip(ff_b - d, -limit_b, limit_b);
         half = 0.5 * fb;
-        low = py_max(-s->torque_limit - base_a, -s->torque_limit - base_b);
-        high = py_min(s->torque_limit - base_a, s->torque_limit - base_b);
+        low = py_max(-limit_a - base_a, -limit_b - base_b);
+        high = py_min(limit_a - base_a, limit_b - base_b);
         common = clip(half, low, high);
         saturated = common != half;
         rel_saturated = base_a != ff_a + d || base_b != ff_b - d;
@@ -302,7 +404,7 @@ void servo_step(industrial_servo *m, double ipo_angle, double ipo_speed, double 
         cmd_b = base_b + common;
     } else {
         double total = ff_a + fb;
-        cmd_a = clip(total, -s->torque_limit, s->torque_limit);
+        cmd_a = clip(total, -s->torque_limit_a, s->torque_limit_a);
         cmd_b = 0.0;
         saturated = cmd_a != total;
     }

@@ -6,6 +6,8 @@
 #ifndef INDUSTRIAL_SERVO_H
 #define INDUSTRIAL_SERVO_H
 
+#include <stddef.h>
+
 /* Longest jerk filter and symmetrisation delay line (ServoSettings.validate). */
 #define SERVO_MAX_CYCLES 64
 
@@ -27,8 +29,8 @@ typedef struct {
     int symmetrisation_delay;
     double speed_feedforward;
     servo_feedforward feedforward;
-    double qec_amplitude, qec_time, relative_kv, relative_kp, relative_tn, torque_limit, standstill_window,
-        backlash_compensation, backlash_ramp_time;
+    double qec_amplitude, qec_time, relative_kv, relative_kp, relative_tn, torque_limit_a, torque_limit_b,
+        standstill_window, backlash_compensation, backlash_ramp_time;
 } servo_settings;
 
 /* filters.Biquad and filters.BiquadState */
@@ -55,7 +57,10 @@ typedef struct {
     int saturated, holding;
 } industrial_servo;
 
-/* 0 on success; else a ServoSettings.validate-style refusal (the Python validates the settings first). */
+/* ServoSettings.validate: NULL if the settings are valid, else the name of the first setting out of its range
+ * ("feedforward.<name>" for the inverse model's constants), with the allowed range written into `allowed`. */
+const char *servo_check(const servo_settings *s, char *allowed, size_t size);
+/* 0 on success; else a ServoSettings.validate-style refusal (servo_check first). */
 int servo_init(industrial_servo *m, const servo_settings *s);
 void servo_reset(industrial_servo *m);
 void servo_step(industrial_servo *m, double ipo_angle, double ipo_speed, double motor_a, double motor_b, double table,

@@ -10,6 +10,7 @@
  * out-of-range parameters and non-finite inputs when they are set.
  */
 #include <math.h>
+#include <string.h>
 
 #include "fmi2_slave.h"
 #include "position_controller_variables.h"
@@ -25,11 +26,12 @@ typedef struct {
 
 typedef struct {
     pc_values values; /* first member: the generated table's offsets are relative to it */
-    int kind;         /* Controller.kind */
+    int kind;         /* controller.kind: 0, 1 the baselines (Controller.kind), 2 the industrial servo */
     double kv;
     pc_pid pid, sync;
     int has_last_motor; /* Controller.last_motor is not None */
     double last_motor;
+    industrial_servo servo; /* kind 2 (control/axis.py IndustrialAxis) */
 } pc_data;
 
 static double py_max(double a, double b) { return b > a ? b : a; }
@@ -135,13 +137,36 @@ static void reference(int source, double t, double angle_in, double speed_in, do
     }
 }
 
-/* PositionController._ensure: build the controller and law from the (already checked) parameters. */
+/* The parameter a setting's message names (pc_setting_names, generated from controller_interface). */
+static const char *setting_parameter(const char *setting) {
+    size_t i;
+    for (i = 0; i < sizeof pc_setting_names / sizeof pc_setting_names[0]; i++)
+        if (strcmp(pc_setting_names[i][0], setting) == 0) return pc_setting_names[i][1];
+    return setting;
+}
+
+/* control/axis.py IndustrialAxis: the servo from the parameters, refused as ServoSettings.validate refuses. */
+static fmi2Status initialize_servo(fs_instance *fi, pc_data *m) {
+    servo_settings settings;
+    char allowed[160];
+    const char *bad;
+    pc_servo_settings(&m->values, &settings);
+    if ((bad = servo_check(&settings, allowed, sizeof allowed)) != NULL || servo_init(&m->servo, &settings) != 0) {
+        fs_log(fi, fmi2Error, "invalid parameters: servo setting %s is out of range; allowed: %s",
+               bad ? setting_parameter(bad) : "servo.ipoCycles", bad ? allowed : "the servo's buffers");
+        return fmi2Error;
+    }
+    return fmi2OK;
+}
+
+/* PositionController._ensure (control/axis.py axis_for): build the controller from the (checked) parameters. */
 static fmi2Status initialize(fs_instance *fi) {
     pc_data *m = (pc_data *)fi->data;
     const pc_values *v = &m->values;
     double dt = v->controller_sampleTime, umax = v->controller_torqueLimit;
     int aw = v->controller_antiwindup;
     m->kind = v->controller_kind;
+    if (m->kind == 2) return initialize_servo(fi, m);
     if (m->kind == 0) {
         pid_init(&m->pid, v->pid_kp, v->pid_ki, v->pid_kd, v->pid_tf, dt, umax, aw, v->pid_kff);
         m->kv = 0.0;
@@ -152,6 +177,28 @@ static fmi2Status initialize(fs_instance *fi) {
     pid_init(&m->sync, v->sync_kp, v->sync_ki, v->sync_kd, v->sync_tf, dt, umax, 0, 0.0);
     m->has_last_motor = 0;
     m->last_motor = 0.0;
+    return fmi2OK;
+}
+
+/* control/axis.py IndustrialAxis.step: one servo clock, the IPO set point from the reference at t. */
+static fmi2Status step_servo(fs_instance *fi, pc_data *m, double t) {
+    pc_values *v = &m->values;
+    double ref, v_ref, ta, tb;
+    char a[FS_REAL_CHARS], b[FS_REAL_CHARS], c[FS_REAL_CHARS];
+    reference(v->reference_source, t, v->reference_angle, v->reference_speed, v->reference_amplitude,
+              v->reference_frequency, v->reference_startTime, &ref, &v_ref);
+    servo_step(&m->servo, ref, v_ref, v->motorA_angle, v->motorB_angle, v->table_angle, &ta, &tb);
+    if (!isfinite(ta) || !isfinite(tb) || !isfinite(m->servo.reference) || !isfinite(m->servo.error)) {
+        fs_log(fi, fmi2Error, "doStep at t = %s s: the servo computed a non-finite value (torques %s, %s N.m): an "
+               "input or parameter is beyond its physical range", fs_format_real(a, t), fs_format_real(b, ta),
+               fs_format_real(c, tb));
+        return fmi2Error;
+    }
+    v->motorA_torque = ta;
+    v->motorB_torque = tb;
+    v->controller_u = ta + tb;
+    v->controller_reference = m->servo.reference;
+    v->controller_error = m->servo.error;
     return fmi2OK;
 }
 
@@ -168,6 +215,7 @@ static fmi2Status step(fs_instance *fi, fmi2Real t, fmi2Real h) {
                fs_format_real(c, dt));
         return fmi2Error;
     }
+    if (m->kind == 2) return step_servo(fi, m, t);
     motor = quantize(v->motorA_angle, counts);
     if (v->feedback_motors == 2) motor = 0.5 * (motor + quantize(v->motorB_angle, counts));
     motor /= n;
@@ -193,7 +241,28 @@ static fmi2Status step(fs_instance *fi, fmi2Real t, fmi2Real h) {
     return fmi2OK;
 }
 
+/* A deserialized state of the industrial servo (parameters and inputs already checked by the plumbing): its
+ * settings must be those of its parameters, bit for bit, and its ring-buffer heads inside their buffers. */
+static fmi2Status check_state(fs_instance *fi, const void *data, fs_phase phase) {
+    const pc_data *m = (const pc_data *)data;
+    servo_settings settings;
+    const char *bad = NULL;
+    if (phase == FS_INSTANTIATED || phase == FS_INITIALIZATION || m->kind != 2) return fmi2OK;
+    pc_servo_settings(&m->values, &settings);
+    if (m->values.controller_kind != 2) bad = "its controller kind is not that of its parameters";
+    else if (memcmp(&settings, &m->servo.s, sizeof settings) != 0)
+        bad = "its servo settings are not those of its parameters";
+    else if (m->servo.jerk_head < 0 || m->servo.jerk_head >= settings.jerk_cycles || m->servo.sym_head < 0 ||
+             m->servo.sym_head > settings.symmetrisation_delay || m->servo.tick < 0)
+        bad = "its buffer positions lie outside the servo's buffers";
+    if (bad) {
+        fs_log(fi, fmi2Error, "fmi2DeSerializeFMUstate: the state is not one this FMU wrote: %s", bad);
+        return fmi2Error;
+    }
+    return fmi2OK;
+}
+
 const fs_model fs_model_definition = {
     PC_MODEL_IDENTIFIER, PC_GUID, pc_variables, sizeof pc_variables / sizeof pc_variables[0], sizeof(pc_data),
-    initialize, step, NULL,
+    initialize, step, check_state,
 };

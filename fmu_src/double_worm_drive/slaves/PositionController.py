@@ -27,17 +27,20 @@ import math
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
-from double_worm_drive.controller import PID, Controller, Law, direction_of, quantize, reference
-from double_worm_drive.controller_interface import INPUTS, OUTPUTS, PARAMETERS, validate
+from double_worm_drive.control.axis import axis_for
+from double_worm_drive.controller_interface import ALL_PARAMETERS, INPUTS, OUTPUTS, PARAMETERS, SERVO_PARAMETERS
 from double_worm_drive.slave_support import CallSequence, escape, open_state, seal_state
 
 class PositionController(Fmi2Slave):
-    """Rotary-table position controller: PID or P-PI cascade, encoders, torque-distribution law."""
+    """Rotary-table position controller: PID or P-PI cascade with a torque law (1 kHz baselines), or the
+    industrial servo (controller.kind 2)."""
 
     author = "double-worm-drive developers"
     description = ("Position controller of the double worm-gear rotary table: quantised encoder feedback, "
-                   "discrete PID or P-PI cascade (Tustin) with saturation and anti-windup, and the "
-                   "torque-distribution law of the drive")
+                   "discrete PID or P-PI cascade (Tustin) with saturation, anti-windup and the "
+                   "torque-distribution law of the drive, or the industrial servo (IPO with jerk filter and "
+                   "fine interpolation, feed-forward from the drive's inverse model, speed PI at the servo "
+                   "clock, filters, relative-angle loop, per-motor limits)")
     version = "0.2.0"
     license = "MIT"
 
@@ -45,19 +48,14 @@ class PositionController(Fmi2Slave):
         super().__init__(**kwargs)
         self._calls: CallSequence | None = None  # the generic plumbing of slave_support, as in the plant slave
         self._fault: str | None = None
-        self._values = {p[0]: p[3] for p in PARAMETERS}
+        self._values = {p[0]: p[3] for p in ALL_PARAMETERS}
         self._inputs = {name: 0.0 for name, _u, _d in INPUTS}
         self._ctrl = None
-        self._law = None
         self._error = None
         self._initialized = False
         self._time = 0.0
         self._out = (0.0,) * len(OUTPUTS)
-        for name, kind, unit, default, rng, desc in PARAMETERS:
-            cls = Integer if kind == "Integer" else Real
-            self.register_variable(cls(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-                                       description=f"[{unit}] {desc}", getter=self._param_getter(name),
-                                       setter=self._param_setter(name)))
+        self._register_parameters(PARAMETERS)
         for name, unit, desc in INPUTS:
             self.register_variable(Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
                                         description=f"[{unit}] {desc}", getter=self._input_getter(name),
@@ -66,7 +64,15 @@ class PositionController(Fmi2Slave):
             self.register_variable(Real(name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
                                         initial=Fmi2Initial.calculated, description=f"[{unit}] {desc}",
                                         getter=self._output_getter(index)))
+        self._register_parameters(SERVO_PARAMETERS)  # after the outputs: the released value references stay
         self._calls = CallSequence()
+
+    def _register_parameters(self, rows) -> None:
+        for name, kind, unit, _default, _rng, desc in rows:
+            cls = Integer if kind == "Integer" else Real
+            self.register_variable(cls(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                                       description=f"[{unit}] {desc}", getter=self._param_getter(name),
+                                       setter=self._param_setter(name)))
 
     # --- generic plumbing (double_worm_drive.slave_support) -------------------
     def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
@@ -151,41 +157,17 @@ class PositionController(Fmi2Slave):
             return self._out[index]
         return getter
 
-    # --- controller ---------------------------------------------------------
+    # --- controller (double_worm_drive.control.axis: what the harness steps too) --------
     def _ensure(self) -> bool:
         if self._ctrl is None and self._error is None:
             try:
-                v = self._values
-                validate(v)
-                dt, umax, aw = v["controller.sampleTime"], v["controller.torqueLimit"], int(v["controller.antiwindup"])
-                if int(v["controller.kind"]) == 0:
-                    pid = PID(v["pid.kp"], v["pid.ki"], v["pid.kd"], v["pid.tf"], dt, umax, aw, v["pid.kff"])
-                    self._ctrl = Controller(0, pid)
-                else:
-                    pid = PID(v["cascade.kpv"], v["cascade.kiv"], 0.0, 1e-3, dt, umax, aw)
-                    self._ctrl = Controller(1, pid, v["cascade.kv"])
-                sync = PID(v["sync.kp"], v["sync.ki"], v["sync.kd"], v["sync.tf"], dt, umax)
-                self._law = Law(int(v["law.kind"]), v["law.holdTorque"], v["law.dragTorque"], v["law.biasTorque"],
-                                v["law.fadeTorque"], sync, v["drive.totalRatio"], int(v["encoder.motorCounts"]))
+                self._ctrl = axis_for(dict(self._values))
             except Exception as exc:  # noqa: BLE001 - nothing may cross the FMI boundary
                 self._ctrl, self._error = None, f"invalid parameters: {exc}"
         return self._ctrl is not None
 
     def _evaluate(self) -> tuple:
-        v, y = self._values, self._inputs
-        n, counts = v["drive.totalRatio"], int(v["encoder.motorCounts"])
-        motor = quantize(y["motorA.angle"], counts)
-        if int(v["feedback.motors"]) == 2:
-            motor = 0.5 * (motor + quantize(y["motorB.angle"], counts))
-        motor /= n
-        measured = motor if int(v["feedback.loop"]) == 0 else quantize(y["table.angle"], int(v["encoder.tableCounts"]))
-        ref, v_ref = reference(int(v["reference.source"]), self._time, y["reference.angle"], y["reference.speed"],
-                               v["reference.amplitude"], v["reference.frequency"], v["reference.startTime"])
-        e = ref - measured
-        direction = direction_of(v_ref, v["law.fadeSpeed"])
-        u = self._ctrl.update(e, v_ref, motor)
-        ta, tb = self._law.update(u, direction, y["motorA.angle"], y["motorB.angle"])
-        return ta, tb, u, ref, e
+        return self._ctrl.step(self._time, self._inputs)
 
     # --- FMI lifecycle ------------------------------------------------------
     def setup_experiment(self, start_time, stop_time, tolerance):
@@ -222,9 +204,15 @@ class PositionController(Fmi2Slave):
                 return False
         try:
             self._time = current_time
-            self._out = self._evaluate()
-            self._time = current_time + step_size
+            out = self._evaluate()
         except Exception as exc:  # noqa: BLE001
             self.log(f"doStep at t = {current_time!r} s: internal error {exc!r}", Fmi2Status.error)
             return False
+        if not all(math.isfinite(x) for x in out):
+            # the native controller also restores its state; this slave keeps the outputs of the last step
+            self.log(f"doStep at t = {current_time!r} s: the controller computed a non-finite value {out!r}: an "
+                     f"input or parameter is beyond its physical range", Fmi2Status.error)
+            return False
+        self._out = out
+        self._time = current_time + step_size
         return True

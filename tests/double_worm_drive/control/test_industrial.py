@@ -96,7 +96,8 @@ def test_backlash_offset_ramps_across_the_reversal_over_its_ramp_time():
 
 def test_per_motor_limits_give_the_relative_loop_priority():
     ff = FeedForward(n_chains=2, lead=0.0015, preload_force=5000.0)  # holding torques +-7.5 N.m
-    s = ServoSettings(motors=2, kv=0.0, speed_kp=1e4, speed_tn=0.0, torque_limit=10.0, current_time=0.0,
+    s = ServoSettings(motors=2, kv=0.0, speed_kp=1e4, speed_tn=0.0, torque_limit_a=10.0, torque_limit_b=10.0,
+                      current_time=0.0,
                       jerk_cycles=1, feedforward=ff)
     servo = IndustrialServo(s)
     for _ in range(40):
@@ -107,12 +108,26 @@ def test_per_motor_limits_give_the_relative_loop_priority():
     assert ta - tb == pytest.approx(15.0)            # the preload hold is kept whole
 
 
+def test_each_motor_has_its_own_limit_and_the_tighter_headroom_sets_the_common_part():
+    # holding torques +-2 N.m; A may give 10 N.m, B only 4 N.m: the common part is min(10 - 2, 4 + 2) = 6
+    ff = FeedForward(n_chains=2, lead=0.0015, preload_force=2.0 / 0.0015)
+    s = ServoSettings(motors=2, kv=0.0, speed_kp=1e4, speed_tn=0.0, torque_limit_a=10.0, torque_limit_b=4.0,
+                      current_time=0.0, jerk_cycles=1, feedforward=ff)
+    servo = IndustrialServo(s)
+    for _ in range(40):
+        ta, tb = servo.step(0.0, 1.0, 0.0, 0.0, 0.0)
+    assert servo.saturated
+    assert tb == pytest.approx(4.0)   # B at its own limit
+    assert ta == pytest.approx(8.0)   # A below its limit by what B could not take
+    assert ta - tb == pytest.approx(4.0)  # the hold is kept whole
+
+
 @pytest.mark.parametrize("change, name", [
     ({"servo_clock": 0.0}, "servo_clock"), ({"servo_clock": -1e-4}, "servo_clock"),
     ({"servo_clock": 1e-3}, "servo_clock"), ({"ipo_cycles": 2.5}, "ipo_cycles"), ({"ipo_cycles": 0}, "ipo_cycles"),
     ({"lowpass_frequency": 4000.0}, "lowpass_frequency"), ({"lowpass_damping": -0.1}, "lowpass_damping"),
-    ({"notch1_frequency": 5000.0}, "notch1_frequency"), ({"torque_limit": 0.0}, "torque_limit"),
-    ({"torque_limit": -5.0}, "torque_limit"), ({"standstill_window": 2 * MAX_STANDSTILL_WINDOW}, "standstill_window"),
+    ({"notch1_frequency": 5000.0}, "notch1_frequency"), ({"torque_limit_a": 0.0}, "torque_limit_a"),
+    ({"torque_limit_b": -5.0}, "torque_limit_b"), ({"standstill_window": 2 * MAX_STANDSTILL_WINDOW}, "standstill_window"),
     ({"kv": math.inf}, "kv"), ({"speed_kp": math.nan}, "speed_kp"), ({"speed_kp": -1.0}, "speed_kp"),
 ])
 def test_out_of_range_settings_are_refused_with_their_name(change, name):

@@ -143,14 +143,15 @@ def controller_spec(steps: int = 400) -> dict:
     import math
 
     from harness.cosim.build import LOOP_REFERENCE, loop_configuration
-    from harness.cosim.controller_fmu import parameters
+    from harness.servo.fmu_parameters import parameters
     from double_worm_drive.controller_interface import OUTPUTS
 
     config = loop_configuration()
-    table = [0.6 * LOOP_REFERENCE["amplitude"] * math.sin(2 * math.pi * 0.5 * k * STEP - 0.2) for k in range(steps)]
+    step = config.step  # the servo clock
+    table = [0.6 * LOOP_REFERENCE["amplitude"] * math.sin(2 * math.pi * 0.5 * k * step - 0.2) for k in range(steps)]
     motor_a = [config.total_ratio * a + 1e-3 * math.sin(0.37 * k) for k, a in enumerate(table)]
     motor_b = [config.total_ratio * a - 1e-3 * math.cos(0.23 * k) for k, a in enumerate(table)]
-    return {"parameters": parameters(config, LOOP_REFERENCE), "step": STEP, "steps": steps,
+    return {"parameters": parameters(config, LOOP_REFERENCE), "step": step, "steps": steps,
             "outputs": [name for name, _unit, _desc in OUTPUTS],
             "inputs": {"motorA.angle": motor_a, "motorB.angle": motor_b, "table.angle": table}}
 

@@ -171,13 +171,12 @@ def _after_one_step(values, saved, inputs):
 
 def _controller_parameters():
     from harness.cosim.build import LOOP_REFERENCE, loop_configuration
-    from harness.cosim.controller_fmu import parameters
+    from harness.servo.fmu_parameters import parameters
 
     # reference.source 0 and the fully closed loop: the reference inputs and the table encoder are in use,
-    # the synchronised pair reads both motor angles, and the speed feed-forward the reference speed:
+    # the double drive's servo reads both motor angles, and its speed feed-forward the reference speed:
     # every input is live
-    return {**parameters(loop_configuration(), LOOP_REFERENCE), "reference.source": 0, "feedback.loop": 1,
-            "pid.kff": 0.5}
+    return {**parameters(loop_configuration(), LOOP_REFERENCE), "reference.source": 0, "feedback.loop": 1}
 
 
 def _history(kind: str, k: int) -> tuple[dict, list]:
@@ -199,6 +198,7 @@ def _probe(fmu, parameters: dict, rows: list, change: dict) -> tuple[dict, dict]
     outputs = [v for v in md.modelVariables if v.causality == "output"]
     slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu)),
                       modelIdentifier=md.coSimulation.modelIdentifier, instanceName="probe")
+    step = parameters.get("controller.sampleTime", STEP)
     slave.instantiate()
     try:
         slave.setupExperiment(startTime=0.0)
@@ -217,7 +217,7 @@ def _probe(fmu, parameters: dict, rows: list, change: dict) -> tuple[dict, dict]
                 slave.setReal([var[name].valueReference], [value + (change.get(name, 0.0) if last else 0.0)])
             if last:
                 at_k = read()
-            slave.doStep(currentCommunicationPoint=k * STEP, communicationStepSize=STEP)
+            slave.doStep(currentCommunicationPoint=k * step, communicationStepSize=step)
         return at_k, read()
     finally:
         slave.terminate()
@@ -229,7 +229,7 @@ def _probe(fmu, parameters: dict, rows: list, change: dict) -> tuple[dict, dict]
 def test_fmu_outputs_at_a_communication_point_follow_the_declaration(kind, build, native_fmus, request):
     fmu = native_fmus[kind] if build == "native" else request.getfixturevalue(f"{kind}_fmu")
     model, outputs, _initial = declared(fmu)
-    parameters, rows = _history(kind, 60)
+    parameters, rows = _history(kind, 64)  # the last step starts an IPO period: the servo reads its reference
     base_k, base_next = _probe(fmu, parameters, rows, {})
     for name in rows[-1]:
         at_k, at_next = _probe(fmu, parameters, rows, {name: DELTA[name]})

@@ -20,7 +20,7 @@ from fmpy.validation import validate_fmu
 
 from harness.cosim import build as build_fmu
 from harness.servo.references import sine_reference
-from harness.cosim.interop import run_ssp_ecos, run_ssp_libcosim
+from harness.cosim.interop import libcosim_clock, run_ssp_ecos, run_ssp_libcosim
 from harness.servo.loop import run_loop
 from harness.cosim.master import Master, SimulationError
 
@@ -31,14 +31,15 @@ STEP = 1e-3
 @pytest.fixture(scope="module")
 def harness_delayed(plant_fmu):
     config = dataclasses.replace(build_fmu.loop_configuration(), delay=1)
-    ref = sine_reference(build_fmu.LOOP_REFERENCE["amplitude"], build_fmu.LOOP_REFERENCE["frequency"])
+    assert config.step == build_fmu.LOOP_STEP and config.servo is not None  # the industrial servo at its clock
+    sine = sine_reference(build_fmu.LOOP_REFERENCE["amplitude"], build_fmu.LOOP_REFERENCE["frequency"])
     with Master(plant_fmu) as master:
-        return run_loop(master, config, ref, STOP)
+        return run_loop(master, config, libcosim_clock(sine, config.step), STOP)
 
 
 @pytest.fixture(scope="module")
 def libcosim_loop(loop_ssp):
-    return run_ssp_libcosim(loop_ssp, STEP, STOP, [("plant", "table.angle"), ("positionController", "motorA.torque"),
+    return run_ssp_libcosim(loop_ssp, build_fmu.LOOP_STEP, STOP, [("plant", "table.angle"), ("positionController", "motorA.torque"),
                                                    ("positionController", "motorB.torque")])
 
 
@@ -50,18 +51,18 @@ def test_ssp_loop_in_libcosim_equals_the_harness_loop(harness_delayed, libcosim_
     table = libcosim_loop[("plant", "table.angle")]
     expected = harness_delayed["table.angle"][1:]
     swing = np.ptp(expected)
-    assert swing > math.radians(0.5)  # the table did follow the sine through its reversal
-    assert np.max(np.abs(table - expected)) < 1e-9 * swing
+    assert swing > 0.99 * math.radians(0.5)  # the table did follow the sine through its reversal
+    assert table.tobytes() == expected.tobytes()  # bit for bit: the same servo and plant code, the same clock
     # the torques the controller published at t_k are those the harness applies over [t_k, t_k+1)
-    np.testing.assert_allclose(libcosim_loop[("positionController", "motorA.torque")],
-                               harness_delayed["motorA.torque"][1:], rtol=1e-9, atol=1e-9)
+    torque = libcosim_loop[("positionController", "motorA.torque")]
+    assert torque.tobytes() == harness_delayed["motorA.torque"][1:].tobytes()
 
 
 def test_ssp_loop_in_ecos_equals_libcosim_to_six_decimals(loop_ssp, libcosim_loop):
     stop = 0.3  # ecos runs the same loop; a shorter run keeps the suite fast
-    n = int(round(stop / STEP))
+    n = int(round(stop / build_fmu.LOOP_STEP))
     outputs = [("plant", "table.angle"), ("positionController", "motorA.torque")]
-    ecos = run_ssp_ecos(loop_ssp, STEP, stop, outputs)
+    ecos = run_ssp_ecos(loop_ssp, build_fmu.LOOP_STEP, stop, outputs)
     for key in outputs:
         ref = libcosim_loop[key][:n]
         assert np.all(np.abs(ecos[key] - ref) <= 0.5e-6 + 1e-12 * np.abs(ref)), key

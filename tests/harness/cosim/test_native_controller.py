@@ -58,6 +58,25 @@ CASES.update({
     "pid-step-constant-bias": {**BASE, **PID, "law.kind": 2, "law.biasTorque": 0.4, "reference.source": 2,
                                "reference.amplitude": 0.002, "reference.startTime": 0.1},
 })
+#: The industrial servo (controller.kind 2) at its 125 us clock: every stage on, per-motor limits that
+#: saturate (10 and 8 N.m), the inverse model of a preloaded double drive.
+SERVO = {"controller.kind": 2, "controller.sampleTime": 125e-6, "feedback.motors": 2, "encoder.motorCounts": 2 ** 16,
+         "encoder.tableCounts": 2 ** 20, "motorA.torqueLimit": 10.0, "motorB.torqueLimit": 8.0,
+         "servo.kv": 80.0, "servo.speedKp": 800.0, "servo.speedTn": 0.004, "servo.speedFilterTime": 125e-6,
+         "servo.lowpassFrequency": 1500.0, "servo.notch1Frequency": 900.0, "servo.notch1Depth": 0.1,
+         "servo.notch2Frequency": 2500.0, "servo.notch2Width": 0.5, "servo.symmetrisationTime": 8.75e-4,
+         "servo.symmetrisationDelay": 1, "servo.qecAmplitude": 0.002, "servo.qecTime": 0.005,
+         "servo.relativeKv": 300.0, "servo.relativeKp": 5.0, "servo.relativeTn": 0.01, "servo.standstillWindow": 1e-7,
+         "feedforward.motorInertia": 1e-4, "feedforward.motorDamping": 1e-4, "feedforward.loadInertia": 5.0,
+         "feedforward.bearingCoulomb": 5.0, "feedforward.bearingStatic": 6.0, "feedforward.friction": 0.1,
+         "feedforward.staticFriction": 0.12, "feedforward.preloadForce": 2000.0}
+CASES.update({
+    "servo-double-semi": SERVO,
+    "servo-single-closed-backlash-sine": {**SERVO, "feedback.motors": 1, "feedback.loop": 1,
+                                          "servo.backlashCompensation": 5e-5, "servo.backlashRampTime": 2e-3,
+                                          "reference.source": 1, "reference.amplitude": 0.01,
+                                          "reference.frequency": 20.0, "reference.startTime": 0.005},
+})
 OUTPUTS = ("motorA.torque", "motorB.torque", "controller.u", "controller.reference", "controller.error")
 SANITIZERS = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-g")
 
@@ -79,13 +98,19 @@ def simulate(fmu: Path, case: str) -> np.ndarray:
     from harness.cosim.master import Master
 
     inputs = case_inputs(case)
+    step = case_step(case)
 
     def feed(t, _y):
-        k = int(round(t / STEP))
+        k = int(round(t / step))
         return {name: float(values[k]) for name, values in inputs.items()}
 
     with Master(fmu, instance_name="controller") as master:
-        return master.run(N_STEPS * STEP, STEP, feed, parameters=CASES[case])
+        return master.run(N_STEPS * step, step, feed, parameters=CASES[case])
+
+
+def case_step(case: str) -> float:
+    """The case's communication step: its sample time."""
+    return CASES[case].get("controller.sampleTime", STEP)
 
 
 def assert_identical(actual: np.ndarray, expected: np.ndarray, what: str = "") -> None:
@@ -162,9 +187,10 @@ class Driver:
         names = list(inputs)
         vrs, outs = [self.vr[n] for n in names], [self.vr[n] for n in OUTPUTS]
         record = []
+        step = case_step(case)
         for k in range(k0, k1):
             self.slave.setReal(vrs, [float(inputs[n][k]) for n in names])
-            self.slave.doStep(k * STEP, STEP)
+            self.slave.doStep(k * step, step)
             record.append(self.slave.getReal(outs))
         return np.array(record)
 
@@ -377,7 +403,7 @@ def check_misuse(fmu: Path, host_memory: bool = True) -> None:
 
 def check_states(fmu: Path, host_memory: bool = True) -> None:
     """Get/set and serialize/deserialize reproduce the continuation bit for bit; the blob is stable."""
-    for case in ("pid-law3", "cascade-backcalc-sine"):
+    for case in ("pid-law3", "cascade-backcalc-sine", "servo-double-semi"):
         d = Driver(fmu, host_memory)
         s = d.instantiate()
         d.start(CASES[case])
@@ -430,14 +456,15 @@ def worker(mode: str, *args: str) -> int:
     if mode == "python":
         np.savez(args[1], **{case: simulate(Path(args[0]), case) for case in CASES})
     elif mode == "libcosim":
-        from harness.cosim.build import build_ssp
+        from harness.cosim.build import LOOP_STEP, build_ssp
         from harness.cosim.interop import run_ssp_libcosim
 
         native, python, plant, out = map(Path, args)
         runs = {}
         for name, controller in (("native", native), ("python", python)):
             (out.parent / name).mkdir()
-            result = run_ssp_libcosim(build_ssp(out.parent / name, plant, controller), STEP, 0.3, LOOP_OUTPUTS)
+            result = run_ssp_libcosim(build_ssp(out.parent / name, plant, controller), LOOP_STEP, 0.3,
+                                      LOOP_OUTPUTS)
             runs.update({f"{name}:{a}.{b}": result[(a, b)] for a, b in LOOP_OUTPUTS})
         np.savez(out, **runs)
     else:
@@ -506,13 +533,14 @@ def test_native_controller_validates_and_declares_its_capabilities(native_fmu):
     assert cs.modelIdentifier == "PositionController"
     assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate and cs.canHandleVariableCommunicationStepSize
     assert not cs.needsExecutionTool
-    assert md.buildConfigurations[0].sourceFileSets[0].sourceFiles == ["fmi2_slave.c", "position_controller.c"]
+    assert md.buildConfigurations[0].sourceFileSets[0].sourceFiles == ["fmi2_slave.c", "industrial_servo.c",
+                                                                       "position_controller.c"]
     with zipfile.ZipFile(native_fmu) as z:
         names = set(z.namelist())
         assert "documentation/index.html" in names and "binaries/linux64/PositionController.so" in names
         assert {n for n in names if n.startswith("sources/")} == {
-            "sources/fmi2_slave.c", "sources/fmi2_slave.h", "sources/position_controller.c",
-            "sources/position_controller_variables.h"}  # no FMI headers: not ours to ship
+            "sources/fmi2_slave.c", "sources/fmi2_slave.h", "sources/industrial_servo.c",
+            "sources/industrial_servo.h", "sources/position_controller.c", "sources/position_controller_variables.h"}  # no FMI headers: not ours to ship
         assert md.guid.encode() in z.read("sources/position_controller_variables.h")
 
 
@@ -615,11 +643,13 @@ def test_fmpy_build_platform_binary_rebuilds_it(native_fmu, native_runs, tmp_pat
 
 
 def test_in_the_libcosim_loop_it_equals_the_pythonfmu_controller(native_fmu, plant_fmu, controller_fmu, tmp_path):
+    from harness.cosim.build import LOOP_STEP
+
     run_worker("libcosim", native_fmu, controller_fmu, plant_fmu, tmp_path / "loops.npz")
     runs = load_runs(tmp_path / "loops.npz")
     for a, b in LOOP_OUTPUTS:
         native, python = runs[f"native:{a}.{b}"], runs[f"python:{a}.{b}"]
-        assert len(native) == 300 and np.ptp(native) > 0
+        assert len(native) == round(0.3 / LOOP_STEP) and np.ptp(native) > 0
         assert native.tobytes() == python.tobytes(), (a, b)
 
 
@@ -683,3 +713,40 @@ def test_a_non_finite_intermediate_refuses_the_step_and_keeps_the_state(tmp_path
     finally:
         slave.terminate()
         slave.freeInstance()
+
+
+#: Industrial settings that ServoSettings.validate refuses (issue: a clock out of 62.5 ... 500 us, a filter at
+#: or above Nyquist or with negative damping, a limit that is not positive, a standstill window above 0.05",
+#: a non-finite gain), each with the parameter the message must name.
+SERVO_REFUSALS = [
+    ({"controller.sampleTime": 1e-3}, "controller.sampleTime"),
+    ({"controller.sampleTime": 40e-6}, "controller.sampleTime"),
+    ({"servo.notch1Frequency": 4000.0}, "servo.notch1Frequency"),
+    ({"servo.lowpassFrequency": 5000.0}, "servo.lowpassFrequency"),
+    ({"servo.lowpassDamping": -0.1}, "servo.lowpassDamping"),
+    ({"motorB.torqueLimit": 0.0}, "motorB.torqueLimit"),
+    ({"servo.standstillWindow": 3e-7}, "servo.standstillWindow"),
+    ({"servo.speedKp": float("inf")}, "servo.speedKp"),
+    ({"feedforward.lead": float("nan")}, "feedforward.lead"),
+    ({"servo.speedTn": -1e-3}, "servo.speedTn"),
+    ({"servo.ipoCycles": 65}, "servo.ipoCycles"),
+]
+
+
+@pytest.mark.parametrize("build", ["native", "pythonfmu"])
+@pytest.mark.parametrize("change, name", SERVO_REFUSALS)
+def test_industrial_settings_out_of_range_fail_initialization_naming_the_parameter(build, change, name, native_fmu,
+                                                                                    request):
+    from harness.cosim.master import Master, SimulationError
+
+    fmu = native_fmu if build == "native" else request.getfixturevalue("controller_fmu")
+    params = {**SERVO, **change}
+    step = params["controller.sampleTime"]
+    with Master(fmu) as master:
+        with pytest.raises(SimulationError) as info:
+            master.run(4 * step, step, None, parameters=params)
+        assert name in str(info.value)
+        # the same instance then runs the valid settings (nothing was lost)
+        good = master.run(8 * SERVO["controller.sampleTime"], SERVO["controller.sampleTime"], None,
+                          parameters=SERVO)
+    assert np.all(np.isfinite(good["motorA.torque"]))

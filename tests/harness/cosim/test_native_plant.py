@@ -1025,7 +1025,9 @@ LOOP_OUTPUTS = [("plant", "table.angle"), ("positionController", "motorA.torque"
 def native_loop(native_dist):
     from harness.cosim.interop import run_ssp_libcosim
 
-    return run_ssp_libcosim(native_dist[2], STEP, 1.0, LOOP_OUTPUTS)
+    from harness.cosim.build import LOOP_STEP
+
+    return run_ssp_libcosim(native_dist[2], LOOP_STEP, 1.0, LOOP_OUTPUTS)
 
 
 def test_native_ssp_has_the_pythonfmu_ssp_structure(native_dist, loop_ssp):
@@ -1043,22 +1045,26 @@ def test_native_ssp_in_libcosim_equals_the_harness_loop(native_fmu, native_loop)
     from harness.servo.loop import run_loop
     from harness.servo.references import sine_reference
 
+    from harness.cosim.interop import libcosim_clock
+
     config = dataclasses.replace(build_fmu.loop_configuration(), delay=1)
     ref = sine_reference(build_fmu.LOOP_REFERENCE["amplitude"], build_fmu.LOOP_REFERENCE["frequency"])
     with Master(native_fmu) as master:
-        expected = run_loop(master, config, ref, 1.0)
+        expected = run_loop(master, config, libcosim_clock(ref, config.step), 1.0)
     table = native_loop[("plant", "table.angle")]
     swing = np.ptp(expected["table.angle"][1:])
-    assert swing > math.radians(0.5)
-    assert np.max(np.abs(table - expected["table.angle"][1:])) < 1e-9 * swing
-    np.testing.assert_allclose(native_loop[("positionController", "motorA.torque")], expected["motorA.torque"][1:],
-                               rtol=1e-9, atol=1e-9)
+    assert swing > 0.99 * math.radians(0.5)  # the table followed the sine through its reversal
+    assert table.tobytes() == expected["table.angle"][1:].tobytes()  # bit for bit
+    torque = native_loop[("positionController", "motorA.torque")]
+    assert torque.tobytes() == expected["motorA.torque"][1:].tobytes()
 
 
 def test_native_ssp_runs_in_ecos_without_preload(native_dist, native_loop):
+    from harness.cosim.build import LOOP_STEP
+
     stop = 0.3
-    n = round(stop / STEP)
-    ecos = run_ssp_ecos_native(native_dist[2], STEP, stop, LOOP_OUTPUTS[:2])
+    n = round(stop / LOOP_STEP)
+    ecos = run_ssp_ecos_native(native_dist[2], LOOP_STEP, stop, LOOP_OUTPUTS[:2])
     for key in LOOP_OUTPUTS[:2]:
         ref = native_loop[key][:n]
         assert np.ptp(ref) > 0

@@ -22,7 +22,6 @@ SSD = "{http://ssp-standard.org/SSP1/SystemStructureDescription}"
 SSC = "{http://ssp-standard.org/SSP1/SystemStructureCommon}"
 SSV = "{http://ssp-standard.org/SSP1/SystemStructureParameterValues}"
 OMS = "{https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd}"
-STEP = 1e-3
 
 
 @pytest.fixture(scope="module")
@@ -84,6 +83,7 @@ def test_omsimulator_annotation_asks_for_a_fixed_step_master_at_the_sample_time(
     assert master is not None and master.get("description") == "oms-ma"
     sample_time = components(ssp)["positionController"]["parameters"]["controller.sampleTime"]
     assert float(master.get("stepSize")) == sample_time
+    assert components(ssp)["positionController"]["parameters"]["controller.kind"] == 2  # the industrial servo
 
 
 def test_the_ssd_validates_against_the_ssp_schema(ssp):
@@ -99,16 +99,17 @@ def test_fmpy_simulate_ssp_runs_the_native_ssp_as_libcosim(native_ssp):
 
     from fmpy.ssp.simulation import simulate_ssp
 
+    from harness.cosim.build import LOOP_STEP
     from harness.cosim.interop import run_ssp_libcosim
 
     stop = 0.3
     flat = [SimpleNamespace(name=f"{comp}.{name}", value=value)
             for comp, c in components(native_ssp).items() for name, value in c["parameters"].items()]
-    result = simulate_ssp(str(native_ssp), stop_time=stop, step_size=STEP,
+    result = simulate_ssp(str(native_ssp), stop_time=stop, step_size=LOOP_STEP,
                           parameter_set=SimpleNamespace(parameters=flat))
-    reference = run_ssp_libcosim(native_ssp, STEP, stop, [("plant", "table.angle")])[("plant", "table.angle")]
+    reference = run_ssp_libcosim(native_ssp, LOOP_STEP, stop, [("plant", "table.angle")])[("plant", "table.angle")]
     table = result["plant.table.angle"][:len(reference)]
     swing = np.ptp(reference)
-    assert len(table) == len(reference) == round(stop / STEP) and swing > 1e-3
+    assert len(table) == len(reference) == round(stop / LOOP_STEP) and swing > 1e-3
     # bound as test_fmu_controller.py: 1e-9 of the swing (measured: 1.5e-13)
     assert np.max(np.abs(table - reference)) < 1e-9 * swing

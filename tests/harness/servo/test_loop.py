@@ -8,7 +8,7 @@ import pytest
 from harness.servo.controllers import PIDGains
 from harness.servo.design import TwoMass, design, margins, two_mass_model
 from harness.servo.laws import DirectionSplit, ElectricalBias, SingleMotor
-from harness.servo.encoders import feedback_angle, quantize
+from harness.servo.encoders import quantize
 from harness.servo.references import move_profile, sequence
 
 
@@ -23,25 +23,42 @@ def test_quantize_to_the_nearest_count():
         quantize(1.0, 0)
 
 
-def test_semi_and_fully_closed_feedback():
-    y = {"motorA.angle": 24.0, "table.angle": 0.09}
-    assert feedback_angle(y, "semi", 240.0) == pytest.approx(0.1, abs=1e-7)
-    assert feedback_angle(y, "full", 240.0) == pytest.approx(0.09, abs=1e-7)
-    with pytest.raises(ValueError):
-        feedback_angle(y, "open", 240.0)
+def _stepped_law(law):
+    """The specification's Law that the FMU parameters of the harness law ``law`` build (the one mapping)."""
+    from double_worm_drive.control.axis import BaselineAxis
+    from double_worm_drive.controller_interface import ALL_PARAMETERS
+
+    from harness.servo.fmu_parameters import law_parameters
+    from harness.servo.loop import LoopConfig
+
+    config = LoopConfig(gains=PIDGains(1.0), law=law)
+    values = {**{row[0]: row[3] for row in ALL_PARAMETERS}, **law_parameters(law, config)}
+    return BaselineAxis(values).law
 
 
 def test_distribution_laws():
-    assert SingleMotor()(3.0) == (3.0, 0.0)
-    split = DirectionSplit(hold_torque=1.0, drag_torque=0.5)
-    assert split(2.0, 1) == (3.5, -0.5)
-    assert split(-2.0, -1) == (0.5, -3.5)
-    assert split(0.0, 0) == (1.0, -1.0)
-    bias = ElectricalBias(1.0)
-    ta, tb = bias(0.6)
+    assert _stepped_law(SingleMotor()).update(3.0, 0.0, 0.0, 0.0) == (3.0, 0.0)
+    split = _stepped_law(DirectionSplit(hold_torque=1.0, drag_torque=0.5))
+    assert split.update(2.0, 1, 0.0, 0.0) == (3.5, -0.5)
+    assert split.update(-2.0, -1, 0.0, 0.0) == (0.5, -3.5)
+    assert split.update(0.0, 0, 0.0, 0.0) == (1.0, -1.0)
+    ta, tb = _stepped_law(ElectricalBias(1.0)).update(0.6, 0, 0.0, 0.0)
     assert ta + tb == pytest.approx(0.6) and ta - tb == pytest.approx(2.0)
-    fading = ElectricalBias(1.0, fade_torque=4.0)
-    assert fading.bias(0.0) == 1.0 and fading.bias(2.0) == 0.5 and fading.bias(5.0) == 0.0
+    fading = _stepped_law(ElectricalBias(1.0, fade_torque=4.0))
+    for u, bias in ((0.0, 1.0), (2.0, 0.5), (5.0, 0.0)):
+        ta, tb = fading.update(u, 0, 0.0, 0.0)
+        assert ta - tb == pytest.approx(2 * bias)
+
+
+def test_every_law_and_controller_has_a_row_in_the_one_table():
+    from harness.servo import laws
+    from harness.servo.defaults import CONTROLLERS
+    from harness.servo.fmu_parameters import CONTROLLER_PARAMETERS, LAW_PARAMETERS
+
+    law_types = {obj for obj in vars(laws).values() if isinstance(obj, type) and obj.__module__ == laws.__name__}
+    assert law_types == set(LAW_PARAMETERS)
+    assert set(CONTROLLERS) == set(CONTROLLER_PARAMETERS) | {"industrial"}
+    assert sorted(kind for kind, _ in LAW_PARAMETERS.values()) == [0, 1, 2, 3]
 
 
 def test_direction_split_torques_from_worm_mechanics():
