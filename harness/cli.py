@@ -20,7 +20,8 @@ from pathlib import Path
 from harness import commands
 from harness.cosim.master import DEFAULT_FMU, require_fmu
 from harness.progress import design_notice, end_line
-from harness.servo.defaults import BASELINE_CONTROLLER, CONTROLLERS, LOOPS
+from harness.servo.defaults import (BASELINE_CONTROLLER, CONTROLLERS, LOOPS, QEC_AMPLITUDES, QEC_COMMISSION_FREQUENCY,
+                                    QEC_SCORE_FREQUENCIES, QEC_TIMES)
 
 #: The program's name when it cannot be told from how it was started (``python -m harness``).
 PROG = "python -m harness"
@@ -108,6 +109,11 @@ def _number(text: str, what: str, ok, rule: str) -> float:
     if not math.isfinite(v) or not ok(v):
         raise argparse.ArgumentTypeError(f"expected {what} ({rule}), got {text!r}")
     return v
+
+
+def _csv(values) -> str:
+    """A default of a :func:`number_list` option, written from its one definition."""
+    return ",".join(f"{v:g}" for v in values)
 
 
 def positive(text: str) -> float:
@@ -383,6 +389,18 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     tun.add_argument("--jobs", type=at_least(1), default=1, help="local worker processes")
     tun.add_argument("--scheduler", default=None, help="Dask scheduler address (default: --jobs local processes)")
     tun.add_argument("--resume", action="store_true", help="skip cases already in the output's sweep.jsonl files")
+    tun.add_argument("--qec", action="store_true",
+                     help="instead: commission the industrial servo's quadrant-error compensation on sine reversals "
+                          "at one reversal acceleration (--qec-frequency) and score it at others (--qec-score); "
+                          "writes qec.json and qec.md")
+    tun.add_argument("--qec-amplitudes", type=number_list(non_negative), default=_csv(QEC_AMPLITUDES),
+                     help="injections into the speed set point [rad/s at the table] of the grid (0: none)")
+    tun.add_argument("--qec-times", type=number_list(positive), default=_csv(QEC_TIMES),
+                     help="decay times of the grid [s]")
+    tun.add_argument("--qec-frequency", type=positive, default=QEC_COMMISSION_FREQUENCY,
+                     help="commissioning sine frequency [Hz] (amplitude 0.5 deg)")
+    tun.add_argument("--qec-score", type=number_list(positive), default=_csv(QEC_SCORE_FREQUENCIES),
+                     help="frequencies [Hz] the commissioned compensation is scored at")
 
     pap = command("paper", "the paper's dynamic study regenerated, with Floquet, Lyapunov and rattle analysis "
                            "(minutes; --reduced: seconds)", commands.cmd_paper, fmu=False,

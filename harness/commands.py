@@ -336,7 +336,33 @@ def _tune_interrupted(out: Path, summary: dict, lines: list[str], drive: str, re
     return f"{text}; {out / 'tune.json'} holds the {len(summary['drives'])} drive(s) that finished"
 
 
+def cmd_tune_qec(args) -> int:
+    """``tune --qec``: the industrial servo's quadrant-error compensation, commissioned and scored."""
+    from harness.campaigns.qec import commission_qec, qec_rows
+    from harness.servo.defaults import QEC_COMMISSION_AMPLITUDE
+
+    if args.controller is not None:
+        raise ValueError("--qec commissions the industrial servo's quadrant-error compensation; "
+                         "--controller names a baseline to tune")
+    out = out_dir(args, "tune")
+    params = dict(args.param or {})
+    results, lines = [], []
+    for drive in args.drives:
+        r = commission_qec(drive, args.loop, args.fmu, args.qec_amplitudes, args.qec_times, QEC_COMMISSION_AMPLITUDE,
+                           args.qec_frequency, args.qec_score, params=params,
+                           progress=Progress(f"qec {drive}/{args.loop}"))
+        results.append(r)
+        lines += qec_rows(r) + [""]
+    write_json(out / "qec.json", {"experiment": "tune-qec", "fmu": str(args.fmu), "params": params, "drives": results})
+    (out / "qec.md").write_text("\n".join(lines))
+    print("\n".join(lines))
+    print(f"({out / 'qec.json'})")
+    return 0
+
+
 def cmd_tune(args) -> int:
+    if args.qec:
+        return cmd_tune_qec(args)
     from harness.campaigns.tables import limit_cycle_rows, tuning_header, tuning_rows
     from harness.campaigns.tuning import cost_weights, limit_cycle_map, refine_grid, refine_optimize
     from harness.experiments.plots import limit_cycle_heatmap

@@ -66,12 +66,13 @@ def _servo_units() -> dict:
 
 
 KEY_UNITS.update(_servo_units())
-KEY_UNITS.update({k: ONE for k in ("peak_ratio", "rms_ratio", "designs_evaluated")})
+KEY_UNITS.update({k: ONE for k in ("peak_ratio", "rms_ratio", "designs_evaluated", "cycles")})
 
 #: Units by key suffix, longest first (``stiffness_Nm_per_arcsec`` before ``_arcsec``).
 SUFFIX_UNITS = (
     ("_Nm_per_arcsec", "N.m/arcsec"),
     ("_arcsec", "arcsec"),
+    ("_rad_s2", "rad/s2"),
     ("_rad_s", "rad/s"),
     ("_rad", "rad"),
     ("_deg", "deg"),

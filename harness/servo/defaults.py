@@ -41,3 +41,13 @@ def default_controller(loop: str, controller: str | None = None) -> str:
     if loop not in DEFAULT_CONTROLLER:
         raise ValueError(f"loop must be one of {', '.join(LOOPS)}, not {loop!r}")
     return DEFAULT_CONTROLLER[loop]
+
+
+#: Quadrant-error compensation commissioning (``tune --qec``): the grid of injections into the speed set
+#: point [rad/s at the table] (0: none) and of decay times [s]; the commissioning sine (amplitude [rad],
+#: frequency [Hz]) and the frequencies [Hz] the result is scored at.
+QEC_AMPLITUDES = (0.0, 5e-4, 1e-3, 2e-3, 4e-3, 8e-3)
+QEC_TIMES = (0.002, 0.005, 0.01, 0.02)
+QEC_COMMISSION_AMPLITUDE = 0.5 * 3.141592653589793 / 180.0
+QEC_COMMISSION_FREQUENCY = 0.5
+QEC_SCORE_FREQUENCIES = (0.25, 1.0, 2.0)
