@@ -296,6 +296,9 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
                             "cascade: release 0.2's 1 kHz baselines")
         p.add_argument("--torque-limit", type=positive, default=20.0,
                        help="peak torque [N.m] of each motor (industrial) or of the total demand (baselines)")
+        p.add_argument("--tension", type=non_negative, default=0.0,
+                       help="electrical tension [N.m] of a two-motor drive under the industrial servo (840D TE3, "
+                            "an option): +T on motor A, -T on motor B")
 
     b = command("build", "build DoubleWormDrive.fmu, PositionController.fmu and RotaryTableLoop.ssp from the "
                          "installed package: the pythonfmu ones in OUT, the native C ones in OUT/native "

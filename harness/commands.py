@@ -128,7 +128,7 @@ def closed_loop(args, name: str, run):
     out = out_dir(args, name)  # first: an unwritable folder fails before the seconds of gain design
     try:
         config = make_config(args.drive, args.loop, controller=controller,
-                             torque_limit=getattr(args, "torque_limit", 20.0))
+                             torque_limit=getattr(args, "torque_limit", 20.0), tension=getattr(args, "tension", 0.0))
     except BaseException:
         _remove_new_dirs(out, new)  # a refused configuration leaves no empty folder
         raise

@@ -26,6 +26,8 @@ check that this does not change the measured figures).
 """
 from __future__ import annotations
 
+import dataclasses
+
 
 from double_worm_drive.model import DriveModel
 from double_worm_drive.parameters import defaults, validate
@@ -94,7 +96,7 @@ def drive_plant(drive: str, overrides: dict | None = None, internal_step: float 
 
 def make_config(drive: str, loop: str, overrides: dict | None = None, step: float | None = None,
                 internal_step: float = EXPERIMENT_STEP, torque_limit: float = 20.0,
-                controller: str = "industrial", law: str | None = None) -> LoopConfig:
+                controller: str = "industrial", law: str | None = None, tension: float = 0.0) -> LoopConfig:
     """A :class:`LoopConfig` for a named drive, loop (``"semi"`` or ``"full"``) and controller.
 
     ``controller``: ``"industrial"`` (the CNC servo of ``double_worm_drive.control.industrial`` at its
@@ -102,7 +104,8 @@ def make_config(drive: str, loop: str, overrides: dict | None = None, step: floa
     loop on the motor encoder), both at 1 kHz.  ``step`` defaults to the controller's
     (:func:`harness.servo.defaults.control_step`).  ``torque_limit`` [N.m]: the peak torque of each
     motor for the industrial servo, of the total demand for the baselines.  ``law``: a name from
-    :data:`LAWS` to replace the drive's torque-distribution law (baselines only).
+    :data:`LAWS` to replace the drive's torque-distribution law (baselines only).  ``tension`` [N.m]:
+    the industrial servo's electrical tension of a two-motor drive (``ServoSettings.tension_torque``).
     """
     if controller not in CONTROLLERS:
         raise ValueError(f"unknown controller {controller!r}; choose from {', '.join(CONTROLLERS)}")
@@ -115,8 +118,16 @@ def make_config(drive: str, loop: str, overrides: dict | None = None, step: floa
         if law is not None:
             raise ValueError("the industrial servo has its own torque distribution; --law is for the baselines")
         config = industrial_config(drive, plant, loop, step, torque_limit)
+        if tension:
+            if config.servo.motors != 2:
+                raise ValueError(f"{drive} has one motor: an electrical tension needs two")
+            config.servo = dataclasses.replace(config.servo, tension_torque=float(tension))
+            config.servo.validate()
         config.commission_backlash = drive in BACKLASH_COMPENSATED
         return config
+    if tension:
+        raise ValueError("the electrical tension is the industrial servo's option; the baselines' ebias law has "
+                         "its own bias")
     law_name = DRIVES[drive][1]
     drive = drive[:-3] if drive in BACKLASH_COMPENSATED else drive
     if law is not None:

@@ -30,7 +30,8 @@ compensation after machine datum MD32450).  Per servo clock T_s:
    band-stops (:mod:`.filters`), then the torque feed-forward added per motor.
 7. **Two motors on one load:** the speed PI acts on the common mode (half to each
    motor); a relative-angle loop (P on (phi_A - phi_B)/N, PI on its rate) holds
-   the worms' relative position.  Per-motor saturation gives the relative loop
+   the worms' relative position.  An electrical tension ``tension_torque`` (840D TE3,
+   an option) adds +T to motor A and -T to motor B.  Per-motor saturation gives the relative loop
    and the feed-forward priority; the speed PI gets the common headroom that is
    left, and its integrator stops when that clips (conditional integration).
 8. **Current loop:** each motor torque follows its command through a first-order
@@ -91,6 +92,8 @@ class ServoSettings:
     relative_kv: float = setting(0.0, '1/s', 'relative-angle loop, P on (phi_A - phi_B)/N')
     relative_kp: float = setting(0.0, 'N.m.s/rad', 'relative-angle loop, PI on its rate, per motor')
     relative_tn: float = setting(0.0, 's', 'integral time of the relative-angle PI (0: P only)')
+    tension_torque: float = setting(0.0, 'N.m', 'electrical tension (840D TE3), an option: +T on motor A and -T on '
+                                                'motor B over the feed-forward (double drives; 0: none)')
     torque_limit_a: float = setting(20.0, 'N.m', 'peak torque of motor A')
     torque_limit_b: float = setting(20.0, 'N.m', 'peak torque of motor B (double drives)')
     standstill_window: float = setting(0.0, 'rad', 'speed-integrator hold window, at most 0.05 arcsec')
@@ -138,7 +141,8 @@ class ServoSettings:
             if not getattr(self, name) > 0.0:
                 bad(name, getattr(self, name), "> 0")
         for name in ("kv", "speed_kp", "speed_tn", "speed_filter_time", "current_time", "symmetrisation_time",
-                     "qec_time", "relative_kv", "relative_kp", "relative_tn", "backlash_compensation",
+                     "qec_time", "relative_kv", "relative_kp", "relative_tn", "tension_torque",
+                     "backlash_compensation",
                      "lowpass_damping", "notch1_depth", "notch2_depth"):
             if not getattr(self, name) >= 0.0:
                 bad(name, getattr(self, name), ">= 0")
@@ -333,6 +337,9 @@ class IndustrialServo:
         # feed-forward and the relative-angle loop
         ff_a, ff_b = motor_torques(s.feedforward, speed, accel)
         if s.motors == 2:
+            if s.tension_torque != 0.0:  # electrical tension, an option: the motors pull against each other
+                ff_a += s.tension_torque
+                ff_b -= s.tension_torque
             rel_rate = self.relative_state.step((relative - self.last_relative) / dt)
             self.last_relative = relative
             rel_error = -s.relative_kv * relative - rel_rate

@@ -167,14 +167,14 @@ const char *servo_check(const servo_settings *s, char *allowed, size_t size) {
                             s->lowpass_frequency, s->lowpass_damping, s->notch1_frequency, s->notch1_width,
                             s->notch1_depth, s->notch2_frequency, s->notch2_width, s->notch2_depth, s->current_time,
                             s->symmetrisation_time, s->speed_feedforward, s->qec_amplitude, s->qec_time,
-                            s->relative_kv, s->relative_kp, s->relative_tn, s->torque_limit_a, s->torque_limit_b,
-                            s->standstill_window, s->backlash_compensation, s->backlash_ramp_time};
+                            s->relative_kv, s->relative_kp, s->relative_tn, s->tension_torque, s->torque_limit_a,
+                            s->torque_limit_b, s->standstill_window, s->backlash_compensation, s->backlash_ramp_time};
     static const char *const real_names[] = {
         "servo_clock", "total_ratio", "kv", "speed_kp", "speed_tn", "speed_filter_time", "lowpass_frequency",
         "lowpass_damping", "notch1_frequency", "notch1_width", "notch1_depth", "notch2_frequency", "notch2_width",
         "notch2_depth", "current_time", "symmetrisation_time", "speed_feedforward", "qec_amplitude", "qec_time",
-        "relative_kv", "relative_kp", "relative_tn", "torque_limit_a", "torque_limit_b", "standstill_window",
-        "backlash_compensation", "backlash_ramp_time"};
+        "relative_kv", "relative_kp", "relative_tn", "tension_torque", "torque_limit_a", "torque_limit_b",
+        "standstill_window", "backlash_compensation", "backlash_ramp_time"};
     const double ff[] = {f->total_ratio, f->motor_inertia, f->motor_damping, f->load_inertia, f->bearing_coulomb,
                          f->bearing_static, f->bearing_stribeck, f->bearing_viscous, f->lead, f->pitch_radius,
                          f->sliding_ratio, f->friction, f->static_friction, f->stribeck_velocity, f->preload_force};
@@ -186,12 +186,12 @@ const char *servo_check(const servo_settings *s, char *allowed, size_t size) {
         "feedforward.static_friction", "feedforward.stribeck_velocity", "feedforward.preload_force"};
     const double non_negative[] = {s->kv, s->speed_kp, s->speed_tn, s->speed_filter_time, s->current_time,
                                    s->symmetrisation_time, s->qec_time, s->relative_kv, s->relative_kp,
-                                   s->relative_tn, s->backlash_compensation, s->lowpass_damping, s->notch1_depth,
-                                   s->notch2_depth};
+                                   s->relative_tn, s->tension_torque, s->backlash_compensation, s->lowpass_damping,
+                                   s->notch1_depth, s->notch2_depth};
     static const char *const non_negative_names[] = {
         "kv", "speed_kp", "speed_tn", "speed_filter_time", "current_time", "symmetrisation_time", "qec_time",
-        "relative_kv", "relative_kp", "relative_tn", "backlash_compensation", "lowpass_damping", "notch1_depth",
-        "notch2_depth"};
+        "relative_kv", "relative_kp", "relative_tn", "tension_torque", "backlash_compensation", "lowpass_damping",
+        "notch1_depth", "notch2_depth"};
     const double dt = s->servo_clock;
     size_t i;
     for (i = 0; i < sizeof reals / sizeof reals[0]; i++)
@@ -383,9 +383,13 @@ void servo_step(industrial_servo *m, double ipo_angle, double ipo_speed, double 
     /* feed-forward and the relative-angle loop */
     motor_torques(&s->feedforward, speed, accel, &ff_a, &ff_b);
     if (s->motors == 2) {
-        double rel_rate = biquad_step(&m->relative_state, (relative - m->last_relative) / dt);
-        double rel_error, d, limit_a, limit_b, base_a, base_b, half, low, high, common;
+        double rel_rate, rel_error, d, limit_a, limit_b, base_a, base_b, half, low, high, common;
         int rel_saturated;
+        if (s->tension_torque != 0.0) { /* electrical tension, an option: the motors pull against each other */
+            ff_a += s->tension_torque;
+            ff_b -= s->tension_torque;
+        }
+        rel_rate = biquad_step(&m->relative_state, (relative - m->last_relative) / dt);
         m->last_relative = relative;
         rel_error = -s->relative_kv * relative - rel_rate;
         d = s->relative_kp * rel_error + m->relative_integral;

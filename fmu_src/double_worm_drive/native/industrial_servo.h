@@ -29,7 +29,8 @@ typedef struct {
     int symmetrisation_delay;
     double speed_feedforward;
     servo_feedforward feedforward;
-    double qec_amplitude, qec_time, relative_kv, relative_kp, relative_tn, torque_limit_a, torque_limit_b,
+    double qec_amplitude, qec_time, relative_kv, relative_kp, relative_tn, tension_torque, torque_limit_a,
+        torque_limit_b,
         standstill_window, backlash_compensation, backlash_ramp_time;
 } servo_settings;
 

@@ -108,6 +108,19 @@ def test_per_motor_limits_give_the_relative_loop_priority():
     assert ta - tb == pytest.approx(15.0)            # the preload hold is kept whole
 
 
+def test_electrical_tension_pulls_the_motors_against_each_other_by_twice_its_torque():
+    s = ServoSettings(motors=2, kv=0.0, speed_kp=0.0, speed_tn=0.0, current_time=0.0, jerk_cycles=1,
+                      tension_torque=3.0)
+    servo = IndustrialServo(s)
+    plain = IndustrialServo(dataclasses.replace(s, tension_torque=0.0))
+    for _ in range(20):
+        ta, tb = servo.step(0.0, 0.0, 0.0, 0.0, 0.0)
+        pa, pb = plain.step(0.0, 0.0, 0.0, 0.0, 0.0)
+    assert (ta - pa, tb - pb) == (3.0, -3.0)  # at rest, no feed-forward: the tension alone
+    single = IndustrialServo(dataclasses.replace(s, motors=1))
+    assert single.step(0.0, 0.0, 0.0, 0.0, 0.0) == (0.0, 0.0)  # one motor: nothing to pull against
+
+
 def test_each_motor_has_its_own_limit_and_the_tighter_headroom_sets_the_common_part():
     # holding torques +-2 N.m; A may give 10 N.m, B only 4 N.m: the common part is min(10 - 2, 4 + 2) = 6
     ff = FeedForward(n_chains=2, lead=0.0015, preload_force=2.0 / 0.0015)

@@ -67,6 +67,7 @@ SERVO = {"controller.kind": 2, "controller.sampleTime": 125e-6, "feedback.motors
          "servo.notch2Frequency": 2500.0, "servo.notch2Width": 0.5, "servo.symmetrisationTime": 8.75e-4,
          "servo.symmetrisationDelay": 1, "servo.qecAmplitude": 0.002, "servo.qecTime": 0.005,
          "servo.relativeKv": 300.0, "servo.relativeKp": 5.0, "servo.relativeTn": 0.01, "servo.standstillWindow": 1e-7,
+         "servo.tensionTorque": 0.5,
          "feedforward.motorInertia": 1e-4, "feedforward.motorDamping": 1e-4, "feedforward.loadInertia": 5.0,
          "feedforward.bearingCoulomb": 5.0, "feedforward.bearingStatic": 6.0, "feedforward.friction": 0.1,
          "feedforward.staticFriction": 0.12, "feedforward.preloadForce": 2000.0}
@@ -730,6 +731,7 @@ SERVO_REFUSALS = [
     ({"feedforward.lead": float("nan")}, "feedforward.lead"),
     ({"servo.speedTn": -1e-3}, "servo.speedTn"),
     ({"servo.ipoCycles": 65}, "servo.ipoCycles"),
+    ({"servo.tensionTorque": -1.0}, "servo.tensionTorque"),
 ]
 
 

@@ -57,7 +57,8 @@ def servo_settings(draw):
         symmetrisation_delay=draw(st.integers(0, 3)), speed_feedforward=draw(st.sampled_from([0.0, 1.0])),
         feedforward=ff, qec_amplitude=draw(st.floats(0, 0.05)), qec_time=draw(st.sampled_from([0.0, 1e-3, 5e-3])),
         relative_kv=draw(st.floats(0, 1000.0)), relative_kp=draw(st.floats(0, 500.0)),
-        relative_tn=draw(st.floats(0, 0.02)), torque_limit_a=draw(st.floats(0.5, 20.0)),
+        relative_tn=draw(st.floats(0, 0.02)), tension_torque=draw(st.sampled_from([0.0, 0.7, 3.0])),
+        torque_limit_a=draw(st.floats(0.5, 20.0)),
         torque_limit_b=draw(st.floats(0.5, 20.0)),
         standstill_window=draw(st.floats(0, 2e-7)), backlash_compensation=draw(st.floats(0, 1e-4)),
         backlash_ramp_time=draw(st.floats(1e-3, 2e-2)))
