@@ -11,8 +11,10 @@ The library is compiled on first use into a cache folder keyed by the sources' d
 """
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import dataclasses
+import gc
 import hashlib
 import os
 import tempfile
@@ -150,6 +152,26 @@ class CompiledServo:
         return self._a.value, self._b.value
 
 
+@contextlib.contextmanager
+def _cyclic_gc_paused():
+    """The cyclic garbage collector off for the block, then back to the state it had.
+
+    The IPO loop of :func:`run_compiled` allocates only short-lived, acyclic objects (floats, the
+    reference's tuple, ctypes' byref arguments, a numpy view), which reference counting frees at
+    once; yet every few hundred of them trigger a collection that walks the young generation, and
+    now and then one that walks the whole heap (python-control, scipy and numpy leave ~10^5 tracked
+    objects behind).  Nothing is left for the collector to find, so pausing it changes no result; a
+    pythonfmu plant's own cyclic garbage, if any, waits for the collector to resume after the run.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
 def run_compiled(master, config, reference, stop_time: float, load=None, progress=None) -> np.ndarray:
     """:func:`harness.servo.loop.run_loop` for the industrial servo, with the servo clocks in C.
 
@@ -191,23 +213,24 @@ def run_compiled(master, config, reference, stop_time: float, load=None, progres
                             reals.index("motorB.angle"), reals.index("table.angle"))
         ipo = settings.ipo_cycles
         k = 0
-        while k <= n:
-            count = min(ipo, n + 1 - k)
-            angle, speed = reference(k * step)
-            for i in range(count):
-                loads[i] = load((k + i) * step) if load is not None else 0.0
-            done = lib.servo_loop_run(servo.handle, ctypes.byref(plant), 0.0, step, k, count, int(k + count == n + 1),
-                                      angle, speed, loads.ctypes.data, pending.ctypes.data,
-                                      record[k:].ctypes.data, ctypes.byref(status))
-            if done < count:
-                t = (k + done) * step
-                log = "; ".join(master.messages) or "no log message"
-                raise SimulationError(f"FMU call failed at step {k + done} (t = {t!r} s): status {status.value}; "
-                                      f"FMU log: {log}", k + done, t, list(master.messages),
-                                      partial=master._structured(record[:k + done], columns))
-            k += count
-            if progress is not None and (k % 4000 < ipo or k > n):
-                progress(min(k, n), n)
+        with _cyclic_gc_paused():
+            while k <= n:
+                count = min(ipo, n + 1 - k)
+                angle, speed = reference(k * step)
+                for i in range(count):
+                    loads[i] = load((k + i) * step) if load is not None else 0.0
+                done = lib.servo_loop_run(servo.handle, ctypes.byref(plant), 0.0, step, k, count,
+                                          int(k + count == n + 1), angle, speed, loads.ctypes.data,
+                                          pending.ctypes.data, record[k:].ctypes.data, ctypes.byref(status))
+                if done < count:
+                    t = (k + done) * step
+                    log = "; ".join(master.messages) or "no log message"
+                    raise SimulationError(f"FMU call failed at step {k + done} (t = {t!r} s): status {status.value}; "
+                                          f"FMU log: {log}", k + done, t, list(master.messages),
+                                          partial=master._structured(record[:k + done], columns))
+                k += count
+                if progress is not None and (k % 4000 < ipo or k > n):
+                    progress(min(k, n), n)
     finally:
         master.finish()
     data = master._structured(record, columns)
