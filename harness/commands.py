@@ -138,7 +138,7 @@ def closed_loop(args, name: str, run):
     payload = {"experiment": name, "fmu": str(args.fmu), "drive": args.drive, "loop": args.loop, "controller": controller,
                "step_s": config.step, "unit": "arcsec", "gains": config.settings_report(), "plant": config.plant, **result}
     if config.design is not None:
-        from harness.servo.industrial_design import summary
+        from harness.servo.design_cache import summary  # not industrial_design: python-control takes seconds to import
 
         payload["servo_design"] = summary(config.design)
     return out, payload, result, record

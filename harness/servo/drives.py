@@ -32,8 +32,6 @@ from double_worm_drive.parameters import defaults, validate
 from double_worm_drive.preload import assembly_force_for_gap
 
 from harness.servo.defaults import CONTROLLERS, EXPERIMENT_STEP, control_step
-from harness.servo.design import design, design_cascade, two_mass_model
-from harness.servo.laws import DirectionSplit, ElectricalBias, SingleMotor, SynchronizedPair
 from harness.servo.loop import LoopConfig
 
 #: Drive families: plant overrides and torque law (the plant's gap: ``mesh.backlash``'s default).
@@ -117,6 +115,9 @@ def make_config(drive: str, loop: str, overrides: dict | None = None, step: floa
         config = industrial_config(drive, plant, loop, step, torque_limit)
         config.commission_backlash = drive in BACKLASH_COMPENSATED
         return config
+    # the baselines' laws and python-control design: imported here, as the industrial servo needs neither
+    from harness.servo.laws import DirectionSplit, ElectricalBias, SingleMotor, SynchronizedPair
+
     law_name = DRIVES[drive][1]
     drive = drive[:-3] if drive in BACKLASH_COMPENSATED else drive
     if law is not None:
@@ -199,6 +200,8 @@ def designed_gains(plant_items: tuple, loop: str, step: float, controller: str, 
     model (gap variants: the gap and the assembly force do not enter it)
     share one design.  ``drive`` only names the plant for :data:`design_hook`.
     """
+    from harness.servo.design import two_mass_model
+
     key = (plant_items, loop, step, controller)
     if key in _SEEDED:
         return _SEEDED[key]
@@ -213,6 +216,8 @@ def designed_gains(plant_items: tuple, loop: str, step: float, controller: str, 
 
 def _designed(plant_items: tuple, loop: str, step: float, controller: str):
     """The python-control design of the gains (seconds for the cascade scan)."""
+    from harness.servo.design import design, design_cascade
+
     return (design_cascade if controller == "cascade" else design)(dict(plant_items), loop, dt=step)["gains"]
 
 
@@ -239,14 +244,15 @@ def industrial_config(drive: str, plant: dict, loop: str, step: float, torque_li
 
     from double_worm_drive.control.feedforward import for_plant
 
-    from harness.servo.industrial_design import design
+    from harness.servo.design_cache import cached_design
 
     key = (tuple(sorted((k, v) for k, v in plant.items() if k not in ("mesh.backlash", "preload.assemblyForce"))),
            loop, step, torque_limit)
     if key not in _INDUSTRIAL:
-        if design_hook is not None:
-            design_hook(drive, loop, "industrial")
-        _INDUSTRIAL[key] = design(plant, loop, servo_clock=step, torque_limit=torque_limit)
+        hook = design_hook
+        # the disk cache (harness.servo.design_cache) announces only a design it computes
+        _INDUSTRIAL[key] = cached_design(plant, loop, servo_clock=step, torque_limit=torque_limit,
+                                         announce=None if hook is None else lambda: hook(drive, loop, "industrial"))
     model = DriveModel(plant)
     check_servo_plant(model)
     feedforward = for_plant(model.constants, model.outputs()["wormA.force"])

@@ -38,6 +38,7 @@ from double_worm_drive.parameters import validate
 
 from harness.servo.defaults import GM_MIN, IPO_CYCLES, PM_MIN, SERVO_CLOCK
 from harness.servo.design import response_margins
+from harness.servo.design_cache import summary  # noqa: F401  (the report of a design, importable here too)
 
 #: Current loop's equivalent time constant [s]: two 62.5 us current-controller cycles.
 CURRENT_TIME = 125e-6
@@ -394,14 +395,3 @@ def _scan_speed_pi(base: ServoSettings, plants: dict, w: np.ndarray, inertia: fl
                 if best is None or crossover > best[2]:
                     best = (trial, margins, crossover)
     return best, evaluated
-
-
-def summary(result: dict) -> dict:
-    """The JSON report of a :func:`design`: margins of each loop in both friction states, crossovers,
-    the chosen filters and the symmetrisation (units by key suffix)."""
-    s = result["settings"]
-    return {"speed_loop": result["speed_margins"], "speed_crossover_rad_s": result["speed_bandwidth_rad_s"],
-            "position_loop": result["position_margins"], "relative_loop": result["relative_margins"],
-            "kv": s.kv, "lowpass_frequency": s.lowpass_frequency, "notch1_frequency": s.notch1_frequency,
-            "notch2_frequency": s.notch2_frequency, "symmetrisation_time_s": result["symmetrisation_time_s"],
-            "designs_evaluated": result["designs_evaluated"], "pm_min_deg": PM_MIN, "gm_min_dB": GM_MIN}

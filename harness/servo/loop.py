@@ -13,7 +13,7 @@ returned record is the master's structured array with ``reference``,
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 from double_worm_drive.controller import direction_of
@@ -21,7 +21,8 @@ from numpy.lib import recfunctions as rfn
 
 from double_worm_drive.control.industrial import IndustrialServo, ServoSettings
 
-from harness.servo.controllers import CascadeController, CascadeGains, DiscretePID, PIDGains
+if TYPE_CHECKING:
+    from harness.servo.controllers import CascadeGains, PIDGains
 from harness.servo.encoders import MOTOR_COUNTS, TABLE_COUNTS, feedback_angle, motor_angle
 from harness.servo.references import Reference
 
@@ -77,6 +78,10 @@ class LoopConfig:
 
     def controller(self):
         """A fresh controller for this configuration (PID or cascade)."""
+        # imported here: python-control (which the baselines' controllers step) costs seconds to import,
+        # and the industrial servo's runs never need it
+        from harness.servo.controllers import CascadeController, DiscretePID
+
         if self.cascade is not None:
             return CascadeController(self.cascade, self.step, u_max=self.torque_limit, antiwindup=self.antiwindup)
         return DiscretePID(self.gains, self.step, u_max=self.torque_limit, antiwindup=self.antiwindup,
