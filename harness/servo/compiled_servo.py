@@ -21,7 +21,6 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from numpy.lib import recfunctions as rfn
 from double_worm_drive.control.feedforward import FeedForward
 from double_worm_drive.control.industrial import SERVO_MAX_CYCLES, ServoSettings
 
@@ -213,15 +212,21 @@ def run_compiled(master, config, reference, stop_time: float, load=None, progres
                             reals.index("motorB.angle"), reals.index("table.angle"))
         ipo = settings.ipo_cycles
         k = 0
+        # the arrays' addresses once: numpy's .ctypes builds an object per use, a third of the Python
+        # time per IPO period
+        plant_ref, status_ref = ctypes.byref(plant), ctypes.byref(status)
+        loads_at, pending_at, record_at = loads.ctypes.data, pending.ctypes.data, record.ctypes.data
+        row_bytes = record.strides[0]
         with _cyclic_gc_paused():
             while k <= n:
                 count = min(ipo, n + 1 - k)
                 angle, speed = reference(k * step)
-                for i in range(count):
-                    loads[i] = load((k + i) * step) if load is not None else 0.0
-                done = lib.servo_loop_run(servo.handle, ctypes.byref(plant), 0.0, step, k, count,
-                                          int(k + count == n + 1), angle, speed, loads.ctypes.data,
-                                          pending.ctypes.data, record[k:].ctypes.data, ctypes.byref(status))
+                if load is not None:  # else the loads stay the zeros they were made
+                    for i in range(count):
+                        loads[i] = load((k + i) * step)
+                done = lib.servo_loop_run(servo.handle, plant_ref, 0.0, step, k, count, int(k + count == n + 1),
+                                          angle, speed, loads_at, pending_at, record_at + k * row_bytes,
+                                          status_ref)
                 if done < count:
                     t = (k + done) * step
                     log = "; ".join(master.messages) or "no log message"
@@ -233,6 +238,16 @@ def run_compiled(master, config, reference, stop_time: float, load=None, progres
                     progress(min(k, n), n)
     finally:
         master.finish()
-    data = master._structured(record, columns)
-    return rfn.append_fields(data, ["load"], [data["table.loadTorque"].copy()], usemask=False)
+    return _with_load_column(record, columns)
+
+
+def _with_load_column(record: np.ndarray, columns: list[str]) -> np.ndarray:
+    """The 2-D float record as a structured array (one float field per column) plus ``load``, a copy
+    of ``table.loadTorque``: what ``numpy.lib.recfunctions.append_fields`` on ``Master._structured``
+    gives (same dtype and bytes), with one copy of the record instead of one per column and field."""
+    rows, width = record.shape
+    out = np.empty((rows, width + 1))
+    out[:, :width] = record
+    out[:, width] = record[:, columns.index("table.loadTorque")]
+    return out.view(np.dtype([(name, float) for name in [*columns, "load"]])).reshape(rows)
 

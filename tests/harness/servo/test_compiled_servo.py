@@ -105,10 +105,14 @@ def test_compiled_loop_gives_the_reference_paths_record_bit_for_bit(native_plant
     with Master(native_plant) as master:
         reference = _run_industrial(master, config, ref, 0.5, load, None)
         compiled = run_compiled(master, config, ref, 0.5, load, None)
-    assert set(reference.dtype.names) == set(compiled.dtype.names)
-    for name in reference.dtype.names:
-        assert np.array_equal(reference[name].view(np.uint64), compiled[name].astype(float).view(np.uint64)), name
-    assert np.ptp(reference["table.angle"]) > 1e-3  # the table moved
+        # and without a load torque (the experiments' case: the compiled loop then leaves its loads at zero)
+        reference_unloaded = _run_industrial(master, config, ref, 0.25, None, None)
+        compiled_unloaded = run_compiled(master, config, ref, 0.25, None, None)
+    for reference, compiled in ((reference, compiled), (reference_unloaded, compiled_unloaded)):
+        assert set(reference.dtype.names) == set(compiled.dtype.names)
+        for name in reference.dtype.names:
+            assert np.array_equal(reference[name].view(np.uint64), compiled[name].astype(float).view(np.uint64)), name
+        assert np.ptp(reference["table.angle"]) > 1e-4  # the table moved
 
 
 def test_without_a_c_compiler_the_loop_steps_the_python_specification(native_plant, monkeypatch, capsys):
