@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from harness.metrics.duty import motor_duty, standstill_hunting
+from harness.metrics.duty import motor_duty, standstill_hunting, window_samples
 from harness.metrics.iso230 import evaluate
 from harness.progress import ProgressCallback
 from harness.servo.loop import LoopConfig, run_loop
@@ -78,12 +78,9 @@ def _positioning(target: float, side: int, approach: float, hold: float) -> list
 
 
 def _read(record: np.ndarray, times: list[float], window: float = READ_WINDOW) -> np.ndarray:
-    t = record["time"]
-    out = []
-    for tr in times:
-        sel = (t > tr - window - 1e-9) & (t <= tr + 1e-9)
-        out.append(record["table.angle"][sel].mean())
-    return np.array(out)
+    angle = record["table.angle"]
+    # a contiguous copy of the window, as the boolean mask gave, so that the mean sums alike
+    return np.array([np.ascontiguousarray(angle[sel]).mean() for sel in window_samples(record["time"], times, window)])
 
 
 #: Commissioning of the backlash compensation: one position [rad], its approach as in the lost-motion test.

@@ -32,7 +32,22 @@ def standstill_hunting(time, angle, read_times, window: float) -> dict:
     t = np.asarray(time, dtype=float)
     a = np.asarray(angle, dtype=float)
     per = []
-    for tr in read_times:
-        sel = (t > tr - window - 1e-9) & (t <= tr + 1e-9)
-        per.append(float(np.ptp(a[sel])) if np.any(sel) else float("nan"))
+    for sel in window_samples(t, read_times, window):
+        sel_a = a[sel]
+        per.append(float(np.ptp(sel_a)) if len(sel_a) else float("nan"))
     return {"per_dwell": per, "max": float(np.nanmax(per)) if per else float("nan")}
+
+
+def window_samples(time, read_times, window: float) -> list:
+    """For each of ``read_times`` [s], the samples with ``tr - window < time <= tr`` (1e-9 s slack on
+    both ends), as an index (a slice, or a boolean mask when ``time`` does not increase strictly).
+
+    A record's time is its steps k h, increasing: two binary searches per window then select the same
+    samples, in the same order, as the mask over the whole record (one pass of 10^6 samples each).
+    """
+    t = np.asarray(time, dtype=float)
+    if len(t) > 1 and bool(np.all(t[1:] > t[:-1])):
+        lows = np.searchsorted(t, [tr - window - 1e-9 for tr in read_times], side="right")
+        highs = np.searchsorted(t, [tr + 1e-9 for tr in read_times], side="right")
+        return [slice(int(lo), int(max(lo, hi))) for lo, hi in zip(lows, highs)]
+    return [(t > tr - window - 1e-9) & (t <= tr + 1e-9) for tr in read_times]

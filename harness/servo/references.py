@@ -1,6 +1,7 @@
 """Reference trajectories of the table [rad, rad/s]: point-to-point moves, sequences, sine and triangle."""
 from __future__ import annotations
 
+import bisect
 import math
 from typing import Callable
 
@@ -59,10 +60,13 @@ def sequence(moves, start: float, v_max: float, a_max: float) -> tuple[Reference
         read_times.append(t)
         pos = target
 
+    starts = [t0 for t0, _ in segments]  # non-decreasing: each move starts where the last one's hold ends
+
     def ref(time: float) -> tuple[float, float]:
-        for t0, prof in reversed(segments):
-            if time >= t0:
-                return prof(time)
+        # the last move begun by ``time`` (an ISO 230-2 test has ~200 moves: a bisection, not a scan)
+        i = bisect.bisect_right(starts, time) - 1
+        if i >= 0 and time >= starts[i]:  # False for a NaN time, which no move has begun by
+            return segments[i][1](time)
         return start, 0.0
 
     return ref, read_times

@@ -24,3 +24,36 @@ def test_standstill_hunting_is_the_peak_to_peak_over_each_dwell_window():
     assert out["per_dwell"][0] == pytest.approx(0.6, rel=1e-3)
     assert out["per_dwell"][1] == 0.0
     assert out["max"] == out["per_dwell"][0]
+
+
+def _masks(t, read_times, window):
+    """The windows as the whole-record boolean masks (the definition :func:`window_samples` must meet)."""
+    return [(t > tr - window - 1e-9) & (t <= tr + 1e-9) for tr in read_times]
+
+
+@pytest.mark.parametrize("step", [1e-3, 125e-6])
+def test_window_samples_select_what_the_masks_select(step):
+    from harness.metrics.duty import window_samples
+
+    t = np.arange(20001) * step  # a record's time, k h
+    # windows inside, at the ends, beyond the record, ending exactly on a sample, of zero and negative length
+    read_times = [0.0, 5 * step, t[-1], t[-1] + 1.0, -1.0, 0.5, 100 * step, 1234 * step + 0.3e-9]
+    for window in (0.02, 0.0, 3 * step, -0.01):
+        chosen = window_samples(t, read_times, window)
+        for sel, mask in zip(chosen, _masks(t, read_times, window)):
+            assert isinstance(sel, slice)
+            assert np.array_equal(np.arange(len(t))[sel], np.nonzero(mask)[0])
+    shuffled = t[::-1]
+    for sel, mask in zip(window_samples(shuffled, read_times, 0.02), _masks(shuffled, read_times, 0.02)):
+        assert np.array_equal(sel, mask)  # not increasing: the masks themselves
+
+
+def test_standstill_hunting_equals_the_masked_peak_to_peak_bit_for_bit():
+    rng = np.random.default_rng(230)
+    t = np.arange(40001) * 125e-6
+    angle = rng.standard_normal(len(t)).cumsum()
+    read_times = sorted(rng.uniform(-0.5, 5.5, 40))
+    out = standstill_hunting(t, angle, read_times, window=0.25)
+    slow = [float(np.ptp(angle[m])) if np.any(m) else float("nan") for m in _masks(t, read_times, 0.25)]
+    assert np.array_equal(out["per_dwell"], slow, equal_nan=True)
+    assert out["max"] == float(np.nanmax(slow))

@@ -136,3 +136,26 @@ def test_move_profiles_reach_their_targets():
     assert prof(0.5 + prof.duration / 2)[0] == pytest.approx(0.5)
     ref, reads = sequence([(0.2, 0.1), (-0.1, 0.2, 0.5, 5.0)], 0.0, 1.0, 10.0)
     assert ref(reads[0])[0] == pytest.approx(0.2) and ref(reads[1])[0] == pytest.approx(-0.1)
+
+
+def test_a_sequence_picks_the_move_a_scan_of_the_moves_picks():
+    moves = [(0.01 * ((-1) ** i) * (i % 7), 0.05 * (i % 3)) for i in range(200)]  # zero holds and repeats
+    ref, reads = sequence(moves, 0.0, 0.5, 5.0)
+    # the moves as sequence() chains them, and the last begun by t found by a scan (its definition)
+    segments, t0, pos = [], 0.0, 0.0
+    for target, hold in moves:
+        prof = move_profile(pos, target, t0, 0.5, 5.0)
+        segments.append((t0, prof))
+        t0 += prof.duration + hold  # as sequence() adds: t0 + (duration + hold)
+        pos = target
+
+    def scanned(time):
+        for start, prof in reversed(segments):
+            if time >= start:
+                return prof(time)
+        return 0.0, 0.0
+
+    times = np.concatenate([np.linspace(-0.1, reads[-1] + 0.1, 20011), [s for s, _ in segments], reads])
+    for time in times:
+        assert ref(float(time)) == scanned(float(time))
+    assert ref(math.nan) == (0.0, 0.0)
