@@ -21,10 +21,11 @@ from numpy.lib import recfunctions as rfn
 
 from double_worm_drive.control.industrial import IndustrialServo, ServoSettings
 
-if TYPE_CHECKING:
-    from harness.servo.controllers import CascadeGains, PIDGains
 from harness.servo.encoders import MOTOR_COUNTS, TABLE_COUNTS, feedback_angle, motor_angle
 from harness.servo.references import Reference
+
+if TYPE_CHECKING:  # the controllers import python-control: LoopConfig.controller imports them when needed
+    from harness.servo.controllers import CascadeGains, PIDGains
 
 
 
