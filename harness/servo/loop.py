@@ -15,7 +15,7 @@ specification.  The returned record is the master's structured array with
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 from double_worm_drive.control.axis import axis_for
@@ -23,9 +23,11 @@ from double_worm_drive.control.industrial import IndustrialServo, ServoSettings
 from double_worm_drive.controller_interface import ALL_PARAMETERS
 from numpy.lib import recfunctions as rfn
 
-from harness.servo.controllers import CascadeGains, PIDGains
 from harness.servo.encoders import MOTOR_COUNTS, TABLE_COUNTS
 from harness.servo.references import Reference
+
+if TYPE_CHECKING:  # the gains' module imports python-control, which the industrial servo never needs
+    from harness.servo.controllers import CascadeGains, PIDGains
 
 
 @dataclass
