@@ -37,9 +37,9 @@ from .signals import OUTPUTS
 __all__ = ["KERNEL_CFLAGS", "KernelBuildError", "KernelLoadError", "KernelLibrary", "CompiledStepper",
            "build_kernel", "load_kernel", "library_filename"]
 
-#: Directory of the C sources (drive_kernel.c, drive_kernel.h).
+#: Directory of the C sources (drive_kernel.c, drive_kernel.h, twin_math.h).
 KERNEL_DIR = Path(__file__).resolve().parent / "kernel"
-KERNEL_SOURCES = ("drive_kernel.c", "drive_kernel.h")
+KERNEL_SOURCES = ("drive_kernel.c", "drive_kernel.h", "twin_math.h")
 
 # drive_status of drive_kernel.h
 _DOMAIN_ERROR, _OVERFLOW = 1, 2

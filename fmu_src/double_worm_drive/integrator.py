@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 from .equations import derivatives, energy, input_work, update_slip
+from .parameters import value_text
 
 #: RK4 step rule constant: h <= STEP_RULE_FACTOR / omega_max.  At h omega = 0.2 the
 #: classical RK4 relative frequency error (h omega)^4 / 120 is 1.3e-5 and the amplitude
@@ -94,7 +95,7 @@ def substeps(h: float, step: float) -> tuple[int, float]:
     itself, so results do not depend on the communication step.
     """
     if not (step > 0.0 and math.isfinite(step)):
-        raise ValueError(f"communication step size {step!r} must be positive and finite")
+        raise ValueError(f"communication step size {value_text(step)} must be positive and finite")
     if not step / h <= MAX_SUBSTEPS:  # also an infinite quotient: round() would raise OverflowError
         raise ValueError(too_many_substeps_message(h, step))
     n = round(step / h)
@@ -108,8 +109,8 @@ def substeps(h: float, step: float) -> tuple[int, float]:
 
 def too_many_substeps_message(h: float, step: float) -> str:
     """Why a communication step ``step`` [s] is refused at internal step ``h`` [s] (the C FMU logs it word for word)."""
-    return (f"communication step size {step!r} s needs more than MAX_SUBSTEPS = {MAX_SUBSTEPS} internal steps "
-            f"of {h!r} s, the most one step may take; split it into steps of at most {MAX_SUBSTEPS * h!r} s")
+    return (f"communication step size {value_text(step)} s needs more than MAX_SUBSTEPS = {MAX_SUBSTEPS} internal steps "
+            f"of {value_text(h)} s, the most one step may take; split it into steps of at most {value_text(MAX_SUBSTEPS * h)} s")
 
 
 def check_modes(omega_max: float) -> None:
@@ -119,22 +120,22 @@ def check_modes(omega_max: float) -> None:
     overflows the modes, and no step rule follows from them.
     """
     if not (math.isfinite(omega_max) and omega_max > 0.0):
-        raise ValueError(f"the highest natural frequency omega_max = {omega_max!r} rad/s of these parameters is not "
+        raise ValueError(f"the highest natural frequency omega_max = {value_text(omega_max)} rad/s of these parameters is not "
                          "finite and positive; check the stiffnesses and inertias")
 
 
 def check_step_rate(h: float, omega_max: float) -> None:
     """Refuse an internal step ``h`` [s] that needs more than :data:`MAX_STEP_RATE` steps per simulated second."""
     if not 1.0 / h <= MAX_STEP_RATE:
-        raise ValueError(f"the internal step {h!r} s needs {1.0 / h!r} internal steps per simulated second, more "
-                         f"than MAX_STEP_RATE = {MAX_STEP_RATE!r} (omega_max = {omega_max!r} rad/s); lower the "
+        raise ValueError(f"the internal step {value_text(h)} s needs {value_text(1.0 / h)} internal steps per simulated second, more "
+                         f"than MAX_STEP_RATE = {value_text(MAX_STEP_RATE)} (omega_max = {value_text(omega_max)} rad/s); lower the "
                          "stiffest mode (stiffnesses, inertias) or raise solver.internalStep")
 
 
 def check_start_energy(energy_reference: float) -> None:
     """Refuse a start state whose energy [J] is not finite (``ValueError``)."""
     if not math.isfinite(energy_reference):
-        raise ValueError(f"the energy of the start state {energy_reference!r} J is not finite; check the "
+        raise ValueError(f"the energy of the start state {value_text(energy_reference)} J is not finite; check the "
                          "stiffnesses, inertias and the preload")
 def step_once(k, x, slip, inputs, h):
     """One internal step: RK4 with the slip positions held, then the return mapping; returns (x, slip)."""

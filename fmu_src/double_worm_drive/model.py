@@ -17,7 +17,7 @@ from .constants import DriveConstants, drive_constants
 from .elements import mesh_phase, ste
 from .integrator import DivergenceError
 from .layout import StateLayout
-from .parameters import validate
+from .parameters import validate, value_text
 from .presets import PRESETS
 
 __all__ = ["DriveModel", "DivergenceError", "bundled_kernel"]
@@ -96,9 +96,9 @@ class DriveModel:
         limit = integrator.stable_step_limit(self.omega_max)
         if h_user > limit:
             raise ValueError(
-                f"parameter solver.internalStep = {h_user!r} s exceeds RK4's stability limit 2 sqrt(2) / omega_max "
-                f"= {limit:.4g} s of this drive's stiffest mode (omega_max = {self.omega_max:.6g} rad/s); "
-                f"allowed: (0, {limit:.4g}] s, or 0 for the automatic rule")
+                f"parameter solver.internalStep = {value_text(h_user)} s exceeds RK4's stability limit "
+                f"2 sqrt(2) / omega_max = {value_text(limit)} s of this drive's stiffest mode (omega_max = "
+                f"{value_text(self.omega_max)} rad/s); allowed: (0, {value_text(limit)}] s, or 0 for the automatic rule")
         self.h = h_user if h_user > 0.0 else integrator.automatic_step(self.omega_max)
         integrator.check_step_rate(self.h, self.omega_max)
         if assemble and assembly.needs_assembly(self.constants):
@@ -179,7 +179,7 @@ class DriveModel:
         """Set the input torques [N.m]; non-finite values raise ``ValueError``."""
         for name, v in (("motorA.torque", motor_a), ("motorB.torque", motor_b), ("table.loadTorque", table_load)):
             if not math.isfinite(v):
-                raise ValueError(f"input {name} = {v!r} is not finite")
+                raise ValueError(f"input {name} = {value_text(v)} is not finite")
         self.inputs = (float(motor_a), float(motor_b), float(table_load))
 
     def rk4_step(self, h: float) -> None:

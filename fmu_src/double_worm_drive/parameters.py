@@ -18,6 +18,20 @@ from dataclasses import dataclass
 DEG = math.pi / 180.0
 
 
+def value_text(value) -> str:
+    """A value in a message, in the one format that the C twins print too.
+
+    Numbers are ``format(x, '.17g')`` (C's ``%.17g``: 17 significant digits,
+    exact for every double; ints print as integers), booleans ``true`` or
+    ``false``, anything else its text in single quotes, unescaped.
+    """
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return format(value, ".17g")
+    return f"'{value}'"
+
+
 @dataclass(frozen=True)
 class ParamSpec:
     """One FMI parameter: name, type, unit, default, valid range, meaning.
@@ -54,6 +68,15 @@ class ParamSpec:
         right = ")" if (self.high is None or self.high_open) else "]"
         return f"{left}{lo}, {hi}{right}"
 
+    def rejection(self, value) -> str:
+        """The message that refuses ``value``: name, value and allowed range, each with the unit.
+
+        The native setup (kernel/drive_setup.c) builds the same text from the
+        generated table, byte for byte.
+        """
+        unit = f" {self.unit}" if self.unit else ""
+        return f"parameter {self.name} = {value_text(value)}{unit} is out of range; allowed: {self.range_text()}{unit}"
+
     def check(self, value) -> None:
         """Raise ``ValueError`` naming the parameter, its value and the range."""
         if self.kind == "String":
@@ -61,10 +84,8 @@ class ParamSpec:
         elif self.kind == "Boolean":
             ok = isinstance(value, bool)
         else:
-            try:
-                v = float(value)
-            except (TypeError, ValueError):
-                v = float("nan")
+            # numbers only (a bool counts as 0 or 1): a numeric string is refused, not parsed
+            v = float(value) if isinstance(value, (int, float)) else math.nan
             ok = math.isfinite(v)
             if ok and self.kind == "Integer":
                 ok = v == int(v)
@@ -75,9 +96,7 @@ class ParamSpec:
             if ok and self.high is not None:
                 ok = v < self.high if self.high_open else v <= self.high
         if not ok:
-            raise ValueError(
-                f"parameter {self.name} = {value!r} is out of range; allowed: {self.range_text()}"
-            )
+            raise ValueError(self.rejection(value))
 
 
 def _p(name, kind, default, unit="", low=None, high=None, description="", *,
@@ -220,21 +239,21 @@ def validate(values: dict) -> dict:
     full = defaults()
     for name, value in values.items():
         if name not in SPECS:
-            raise ValueError(f"unknown parameter {name!r}")
+            raise ValueError(f"unknown parameter {value_text(name)}")
         full[name] = value
     for spec in PARAMETERS:
         spec.check(full[spec.name])
     if full["worm.staticFrictionCoefficient"] < full["worm.frictionCoefficient"]:
         raise ValueError(
-            f"parameter worm.staticFrictionCoefficient = {full['worm.staticFrictionCoefficient']!r} "
-            f"is below worm.frictionCoefficient = {full['worm.frictionCoefficient']!r}; "
+            f"parameter worm.staticFrictionCoefficient = {value_text(full['worm.staticFrictionCoefficient'])} "
+            f"is below worm.frictionCoefficient = {value_text(full['worm.frictionCoefficient'])}; "
             "allowed: >= worm.frictionCoefficient")
     if full["table.staticTorque"] < full["table.coulombTorque"]:
         raise ValueError(
-            f"parameter table.staticTorque = {full['table.staticTorque']!r} is below "
-            f"table.coulombTorque = {full['table.coulombTorque']!r}; allowed: >= table.coulombTorque")
+            f"parameter table.staticTorque = {value_text(full['table.staticTorque'])} is below "
+            f"table.coulombTorque = {value_text(full['table.coulombTorque'])}; allowed: >= table.coulombTorque")
     if full["worm.rigid"] and full["drive.mode"] == 1 and full["preload.assemblyForce"] != 0.0:
         raise ValueError(
-            f"parameter preload.assemblyForce = {full['preload.assemblyForce']!r} needs the worm's axial "
+            f"parameter preload.assemblyForce = {value_text(full['preload.assemblyForce'])} needs the worm's axial "
             "degree of freedom; allowed: 0 when worm.rigid is true")
     return full

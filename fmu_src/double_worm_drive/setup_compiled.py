@@ -34,7 +34,7 @@ __all__ = ["SETUP_SOURCES", "CompiledSetup", "build_setup", "setup_library_filen
 SETUP_SOURCES = ("drive_setup.c", "drive_setup.h")
 
 # drive_setup_status of drive_setup.h -> the exception Python raises
-_EXCEPTIONS = {1: ValueError, 2: TypeError, 3: OverflowError, 4: ZeroDivisionError, 5: ValueError}
+_EXCEPTIONS = {1: ValueError, 3: OverflowError, 4: ZeroDivisionError, 5: ValueError}
 _INT_MIN, _INT_MAX = -2**31, 2**31 - 1
 
 
@@ -99,7 +99,7 @@ class CompiledSetup:
             "drive_setup_n_states": ([pk], i),
             "drive_setup_n_slips": ([pk], i),
             "drive_setup_calculated": ([pk, dbl, dbl, pd, cp, sz], i),
-            "drive_setup_float_repr": ([dbl, cp, sz], sz),
+            "drive_setup_number_text": ([dbl, cp, sz], sz),
         }
         for name, (argtypes, restype) in signatures.items():
             try:
@@ -188,8 +188,8 @@ class CompiledSetup:
                 "omega_max": omega_max.value, "energy_reference": energy_reference.value,
                 "calculated": calculated}
 
-    def float_repr(self, x: float) -> str:
-        """``repr(x)`` of a float, by the C code."""
+    def number_text(self, x: float) -> str:
+        """:func:`~.parameters.value_text` of a float, by the C code."""
         out = ctypes.create_string_buffer(64)
-        self.cdll.drive_setup_float_repr(x, out, len(out))
+        self.cdll.drive_setup_number_text(x, out, len(out))
         return out.value.decode("ascii")

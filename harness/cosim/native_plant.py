@@ -292,7 +292,8 @@ def plant_generated_headers() -> dict[str, str]:
 def plant_sources() -> list[Path]:
     """The hand-written C sources of the native plant (the generated headers come on top)."""
     return [*PLUMBING, NATIVE_SOURCES / "double_worm_drive.c",
-            *(KERNEL_SOURCES_DIR / n for n in ("drive_kernel.c", "drive_kernel.h", "drive_setup.c", "drive_setup.h"))]
+            *(KERNEL_SOURCES_DIR / n for n in ("drive_kernel.c", "drive_kernel.h", "twin_math.h", "drive_setup.c",
+                                                  "drive_setup.h"))]
 
 
 # --- builders ----------------------------------------------------------------------------------------

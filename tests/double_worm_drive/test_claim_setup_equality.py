@@ -9,8 +9,9 @@ Jacobian, or the open-gap ``assemble_open``) and the energy reference, plus
 hard-coded number:
 
 * an invalid parameter set fails in C with the exception type and the message
-  text of Python, character for character (Python's repr of floats, ints,
-  bools and strings included);
+  of Python, byte for byte: both build it from the parameter table (name,
+  unit, allowed range) and the offending value in one format
+  (``parameters.value_text``: numbers as ``%.17g``);
 * a valid one gives the ``drive_constants`` struct of
   ``KernelLibrary.constants(drive_constants(validate(p)))`` field by field,
   and x, slip, h, omega_max, energy_reference and every calculated value of
@@ -19,10 +20,10 @@ hard-coded number:
 Random parameter sets cover both modes, the three presets, rigid and compliant
 worms, friction on and off, backlash, preloads from none through too weak to
 close the gaps (open-gap assembly, with or without overlapping gaps) to
-strong, user steps beyond RK4's stability limit, values given as Python ints,
-bools and numeric strings, out-of-range, non-finite and wrongly typed values,
-unknown names and every cross-parameter rule.  The C float repr is checked
-against Python's repr on its own as well.
+strong, user steps beyond RK4's stability limit, values given as Python ints
+and bools, out-of-range, non-finite and wrongly typed values (numeric strings
+included: both refuse them), unknown names and every cross-parameter rule.
+The C number format is checked against ``value_text`` on its own as well.
 """
 from __future__ import annotations
 
@@ -39,7 +40,7 @@ from double_worm_drive.compiled import DriveConstantsStruct, KernelBuildError, l
 from double_worm_drive.constants import drive_constants
 from double_worm_drive.kernel import generate_setup
 from double_worm_drive.model import DriveModel
-from double_worm_drive.parameters import DEG, PARAMETERS, SPECS, validate
+from double_worm_drive.parameters import DEG, PARAMETERS, SPECS, validate, value_text
 
 from tests.double_worm_drive.conftest import examples  # DWD_HYPOTHESIS_EXAMPLES: the long run
 from double_worm_drive.setup_compiled import CompiledSetup, build_setup
@@ -113,11 +114,6 @@ def _c(call, *args):
         return type(exc).__name__, str(exc)
 
 
-def _holds_numeric_string(values) -> bool:
-    """A numeric parameter given a str that validate() accepts (Python computes with it; C refuses it)."""
-    return any(isinstance(values[s.name], str) for s in PARAMETERS if s.kind in ("Real", "Integer"))
-
-
 def check_setup(native, values):
     """Compare the C setup with Python for one parameter dict; returns the Python outcome's kind."""
     setup, kernel = native
@@ -131,10 +127,6 @@ def check_setup(native, values):
     assert c_validate == py_validate, f"validate({values!r})"
 
     c_result = _c(setup.setup, values)
-    if full is not None and _holds_numeric_string(full):
-        # not in Python (drive_setup.c's header): the native setup computes with numbers only
-        assert c_result[0] == "ValueError" and "is a string, which the native setup cannot compute" in c_result[1]
-        return "numeric string"
     py_result = _python(values, kernel)
     if py_result[0] != "ok" or c_result[0] != "ok":
         assert c_result == py_result, f"DriveModel({values!r})"
@@ -204,11 +196,11 @@ def _plain_value(spec):
     return _maybe_zero(_log_around(spec.default if spec.default else 1.0))
 
 
-#: Python values of other types that validate() may or may not accept for a Real/Integer parameter.
+#: Strings that float() would parse: validate() refuses them for a Real/Integer parameter, as any str.
 _NUMERIC_TEXT = st.sampled_from(["abc", "0.5", " 1e-3 ", "1_0.5", "1__0", "_1", "1_", "nan", "-inf", "Infinity",
                                  "", "   ", "1e", "1e+", "0x10", "-0.0", "+.5", "1.", ".", "2.5e-3\n", "24", "24.0",
                                  "1", "1e999", "1e-999", "0", "3e1_0"])
-#: Strings with quotes, backslashes, controls and Latin-1 (Python's repr escapes them) and printable non-Latin-1.
+#: Strings with quotes, backslashes, controls, Latin-1 and non-Latin-1 characters (printed as they are).
 _TEXT = st.text(st.sampled_from([chr(c) for c in range(1, 256)] + ["\u03a9", "\u20ac", "\u4e2d"]), max_size=20)
 
 
@@ -356,9 +348,9 @@ BRANCHES = [
     ({"worm.staticFrictionCoefficient": 0.05}, "invalid"),
     ({"table.staticTorque": 4}, "invalid"),
     ({"worm.rigid": True}, "invalid"),                                           # preload needs the worm DOFs
-    ({"worm.frictionCoefficient": "0.01"}, "invalid"),                           # TypeError of the rule
+    ({"worm.frictionCoefficient": "0.01"}, "invalid"),                           # a numeric string
     ({"worm.frictionCoefficient": "0.5", "worm.staticFrictionCoefficient": "0.05"}, "invalid"),
-    ({"gear.module": "0.006"}, "numeric string"),
+    ({"gear.module": "0.006"}, "invalid"),
     ({"preset": "custom", "custom.wheelRadius": 1e200}, "refused"),              # float ** 2 overflows
     ({"preset": "custom", "custom.pinionRadius": 1e-200, "custom.wheelRadius": 1e-200}, "refused"),  # 1 / 0.0
     # issue 21: the physical ranges of stiffnesses and inertias, and the derived quantities' checks
@@ -377,30 +369,61 @@ def test_every_setup_branch(native, values, outcome):
     assert check_setup(native, values) == outcome
 
 
-# --- Python's repr of a float ------------------------------------------------------------
+# --- the messages: one format, made from the table ------------------------------------------
 def _edge_floats():
-    values = [0.0, -0.0, math.inf, -math.inf, math.nan, 5e-324, -5e-324, sys.float_info.max, sys.float_info.min,
-              1e16, 1e15, 9999999999999998.0, 1e-4, 1e-5, 0.0001234, 1e22, 1e23, 0.1, 0.2 + 0.1, 1 / 3]
-    values += [2.0 ** e for e in range(-1074, 1024)]                 # the asymmetric rounding gap below
-    values += [math.nextafter(2.0 ** e, 0.0) for e in range(-1073, 1024, 5)]
-    values += [1.0 + 2.0 ** -e for e in range(1, 53)]                # decimal ties
-    values += [float(f"{m}e{e}") for m in (1, 5, 9.999999999999999, 1.5) for e in range(-323, 308)]
-    values += [float(10 ** e) for e in range(0, 23)] + [float(10 ** e + 1) for e in range(15, 19)]
+    values = [0.0, -0.0, math.inf, -math.inf, math.nan, -math.nan, 5e-324, -5e-324, sys.float_info.max,
+              sys.float_info.min, 1e16, 1e15, 9999999999999998.0, 1e-4, 1e-5, 0.0001234, 1e22, 1e23, 0.1,
+              0.2 + 0.1, 1 / 3, 24.0, -7.0, 2.0 ** 53, 2.0 ** 60]
+    values += [2.0 ** e for e in range(-1074, 1024, 7)]
+    values += [float(f"{m}e{e}") for m in (1, 5, 9.999999999999999, 1.5) for e in range(-323, 308, 3)]
     return values
 
 
-def test_float_repr_of_edge_values_is_python_repr(native):
+def test_number_text_of_edge_values_is_value_text(native):
     setup, _ = native
-    bad = [(x, repr(x), setup.float_repr(x)) for x in _edge_floats() if setup.float_repr(x) != repr(x)]
+    bad = [(x, value_text(x), setup.number_text(x)) for x in _edge_floats() if setup.number_text(x) != value_text(x)]
     assert not bad, bad[:10]
 
 
-@settings(max_examples=3000, deadline=None, database=None)
+@settings(max_examples=2000, deadline=None, database=None)
 @given(x=st.floats(allow_nan=True, allow_infinity=True)
        | st.integers(0, 2 ** 64 - 1).map(lambda b: struct.unpack("<d", b.to_bytes(8, "little"))[0]))
-def test_float_repr_is_python_repr(native, x):
+def test_number_text_is_value_text(native, x):
     setup, _ = native
-    assert setup.float_repr(x) == repr(x)
+    assert setup.number_text(x) == value_text(x)
+
+
+def _rejected_values(spec):
+    """Values that ParamSpec.check refuses for ``spec``, of every type the C setup takes."""
+    values = [math.nan, -math.inf] + (["x 'y' \\ \u20ac"] if spec.kind != "String" or spec.choices else [])
+    if spec.kind in ("Real", "Integer"):
+        values.append("0.5")
+        if spec.low is not None:
+            values += [spec.low - 1.0] + ([spec.low] if spec.low_open else []) + [int(spec.low) - 1]
+        if spec.high is not None:
+            values += [spec.high * 10 + 1] + ([spec.high] if spec.high_open else [])
+        if spec.kind == "Integer":
+            values.append(2.5)
+    elif spec.kind == "Boolean":
+        values += [1, 0.0]
+    else:
+        values += [3, False] + [c.upper() + " " for c in spec.choices]
+    return values
+
+
+@pytest.mark.parametrize("spec", PARAMETERS, ids=[s.name for s in PARAMETERS])
+def test_every_rejected_value_gets_the_same_table_made_message(native, spec):
+    """Python and C refuse each value with the one message made of the table's name, unit and range."""
+    setup, _ = native
+    unit = f" {spec.unit}" if spec.unit else ""
+    for value in _rejected_values(spec):
+        with pytest.raises(ValueError) as python:
+            validate({spec.name: value})
+        with pytest.raises(ValueError) as c:
+            setup.validate({spec.name: value})
+        assert str(c.value) == str(python.value), value
+        assert str(python.value) == (f"parameter {spec.name} = {value_text(value)}{unit} is out of range; "
+                                     f"allowed: {spec.range_text()}{unit}")
 
 
 def test_setup_header_is_generated_with_a_banner(tmp_path):

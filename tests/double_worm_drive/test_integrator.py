@@ -5,6 +5,7 @@ import pytest
 
 from double_worm_drive.integrator import STEP_RULE_BASE, STEP_RULE_FACTOR, DivergenceError
 from double_worm_drive.model import DriveModel
+from double_worm_drive.parameters import value_text
 
 
 def test_step_rule_divides_one_millisecond_and_respects_the_accuracy_bound():
@@ -64,7 +65,7 @@ def test_an_internal_step_beyond_the_rk4_stability_limit_is_rejected_with_the_li
     assert DriveModel({"solver.internalStep": 0.999 * limit}).h == 0.999 * limit
     with pytest.raises(ValueError, match="solver.internalStep") as info:
         DriveModel({"solver.internalStep": 1e-3})
-    assert f"{limit:.4g}" in str(info.value)
+    assert value_text(limit) in str(info.value)
 
 
 def test_divergence_is_detected_and_the_state_restored():

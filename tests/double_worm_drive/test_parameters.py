@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from double_worm_drive.parameters import PARAMETERS, SPECS, defaults, validate
+from double_worm_drive.parameters import PARAMETERS, SPECS, defaults, validate, value_text
 from double_worm_drive.presets import PRESETS, contact_ratio, iso6336_mesh_stiffness
 
 
@@ -25,7 +25,7 @@ def test_out_of_range_values_are_rejected_with_name_value_and_range(name, value)
     with pytest.raises(ValueError) as info:
         validate({name: value})
     msg = str(info.value)
-    assert name in msg and "allowed" in msg and repr(value) in msg
+    assert name in msg and "allowed" in msg and value_text(value) in msg
 
 
 def test_unknown_parameter_is_rejected():

@@ -16,36 +16,20 @@
  *   - Python's int * float converts the int to double first, as C does;
  *   - x ** 2 is float_pow2(), libm pow as CPython's float ** calls it, and
  *     r * r stays r * r; the two can differ in the last bit;
- *   - math.sin/cos/exp are the libm functions, called one by one;
+ *   - math.sin/cos/exp are the libm functions, called one by one (these and
+ *     the other rules of CPython's arithmetic live once, in twin_math.h);
  *   - Python raises ValueError for math.sin(inf) and OverflowError for an
  *     overflowing x ** 2; the kernel returns a drive_status instead and
  *     drive_advance() turns any error into divergence, as
  *     integrator.advance() does.
  *
- * The assembly solve (equations.derivatives' friction_override) stays in
- * Python: it runs once per configuration, not per step.
+ * derivatives() takes equations.derivatives' friction_override too, for
+ * the assembly solve of drive_setup.c.
  */
-#include <errno.h>
-#include <float.h>
 #include <math.h>
 #include <string.h>
 
-#include "drive_kernel.h"
-
-/* CPython computes float arithmetic in IEEE double; x87 extended precision
- * (FLT_EVAL_METHOD 2) rounds intermediates differently. */
-#if FLT_EVAL_METHOD != 0
-#error "drive_kernel.c needs double expressions evaluated in double precision (SSE2 on x86)"
-#endif
-/* -ffast-math reorders and contracts arithmetic and drops NaN semantics. */
-#ifdef __FAST_MATH__
-#error "drive_kernel.c must not be compiled with -ffast-math"
-#endif
-/* A fused multiply-add rounds once where Python rounds twice.  GCC takes
- * -ffp-contract=off (and ignores this pragma); clang honours the pragma. */
-#if defined(__clang__)
-#pragma STDC FP_CONTRACT OFF
-#endif
+#include "drive_kernel.h"  /* with twin_math.h: math_sin, float_pow2, ...; drive_constants.h: the layout */
 
 /* The output indices used below come from signals.OUTPUTS and
  * generate.DIAGNOSTICS; a new or removed output must be handled in
@@ -53,118 +37,6 @@
 #if DRIVE_N_OUTPUTS != 22 || DRIVE_N_DIAGNOSTICS != 8
 #error "signals.OUTPUTS or generate.DIAGNOSTICS changed: update outputs() in drive_kernel.c"
 #endif
-
-/* --- CPython's math functions --------------------------------------------- */
-
-/* Compilers rewrite pow(x, 2.0) as x * x, which can differ from CPython's
- * float ** (libm pow) in the last bit: pow is called through a volatile
- * pointer, so every call stays as written whatever the optimisation flags.
- * sin, cos and exp are called directly: GCC may merge the sin/cos pair of
- * angle_multiples() into one sincos() call, which on glibc gives the same
- * bits as separate calls (the equality test checks it on every run). */
-#define libm_sin sin
-#define libm_cos cos
-#define libm_exp exp
-static double (*volatile libm_pow)(double, double) = pow;
-
-static void set_error(int *status, int error)
-{
-    /* Python stops at the first exception, so the first error is the one reported. */
-    if (*status == DRIVE_OK)
-        *status = error;
-}
-
-/* math.sin/math.cos raise ValueError where libm returns NaN for a non-NaN
- * argument, which for these two means an infinite argument. */
-static double math_sin(double x, int *status)
-{
-    double r = libm_sin(x);
-    if (isnan(r) && !isnan(x))
-        set_error(status, DRIVE_DOMAIN_ERROR);
-    return r;
-}
-
-static double math_cos(double x, int *status)
-{
-    double r = libm_cos(x);
-    if (isnan(r) && !isnan(x))
-        set_error(status, DRIVE_DOMAIN_ERROR);
-    return r;
-}
-
-/* Only called with -r * r <= 0 (or NaN), where math.exp cannot raise. */
-static double math_exp(double x)
-{
-    return libm_exp(x);
-}
-
-/* x ** 2 for a float x, as CPython 3.11's float_pow: the special values
- * without libm, then pow(|x|, 2) (even power), and OverflowError when
- * errno reports a range error on a non-zero result (an underflow to zero
- * is not an error). */
-static double float_pow2(double x, int *status)
-{
-    double r;
-    if (isnan(x))
-        return x;
-    if (isinf(x))
-        return fabs(x);
-    if (x == 0.0)
-        return 0.0;
-    if (x < 0.0)
-        x = -x;
-    if (x == 1.0)
-        return 1.0;
-    errno = 0;
-    r = libm_pow(x, 2.0);
-    if (errno == 0) {
-        if (r == HUGE_VAL || r == -HUGE_VAL)
-            errno = ERANGE;
-    } else if (errno == ERANGE && r == 0.0) {
-        errno = 0;
-    }
-    if (errno != 0)
-        set_error(status, DRIVE_OVERFLOW);
-    return r;
-}
-
-/* --- layout.py -------------------------------------------------------------- */
-
-static int chain_size(const drive_constants *k)
-{
-    return k->rigid ? 1 : 3;
-}
-
-static int n_coords(const drive_constants *k)
-{
-    return 1 + k->n_chains * chain_size(k);
-}
-
-static int n_states(const drive_constants *k)
-{
-    return 2 * n_coords(k);
-}
-
-/* StateLayout.chain(c).z, .phi and .pinion (z and phi only for compliant worms) */
-static int chain_z(const drive_constants *k, int c)
-{
-    return 1 + c * chain_size(k) + 1;
-}
-
-static int chain_phi(const drive_constants *k, int c)
-{
-    return 1 + c * chain_size(k);
-}
-
-static int chain_pinion(const drive_constants *k, int c)
-{
-    return k->rigid ? 1 + c * chain_size(k) : 1 + c * chain_size(k) + 2;
-}
-
-static int position(int coordinate)
-{
-    return 2 * coordinate;
-}
 
 /* --- friction.py ------------------------------------------------------------ */
 
@@ -368,8 +240,10 @@ double preload_force(const drive_constants *k, const double *x)
     return 0.0;
 }
 
+/* friction_override (NULL: none) replaces the friction elements, for the static assembly solve:
+ * the worm friction force of chain A and B [N] and the table torque [N.m] (Python's [-1]). */
 int derivatives(const drive_constants *k, const double *x, const double *slip, const double *inputs,
-                double *dx, drive_forces *out)
+                const double *friction_override, double *dx, drive_forces *out)
 {
     const double TA = inputs[0], TB = inputs[1], TL = inputs[2];
     const double th2 = x[0], w2 = x[1];
@@ -381,7 +255,10 @@ int derivatives(const drive_constants *k, const double *x, const double *slip, c
         dx[i] = 0.0;
     dx[0] = w2;
     /* table bearing friction */
-    T_fric = table_friction(k, th2, w2, slip[0]);
+    if (friction_override != NULL)
+        T_fric = friction_override[2];
+    else
+        T_fric = table_friction(k, th2, w2, slip[0]);
     Q2 = TL - T_fric;
     Fp = preload_force(k, x);
     for (c = 0; c < k->n_chains; ++c) {
@@ -403,7 +280,9 @@ int derivatives(const drive_constants *k, const double *x, const double *slip, c
             wp = x[base + 5];
             worm_mesh(k, phi, wphi, z, wz, thp, wp, &worm);
             /* worm friction along the thread */
-            if (k->worm_friction)
+            if (friction_override != NULL)
+                Ff = friction_override[c];
+            else if (k->worm_friction)
                 Ff = worm_friction(k, worm.Pw, worm.xs, worm.vs, slip[c + 1]);
             else
                 Ff = 0.0;
@@ -496,7 +375,7 @@ int energy(const drive_constants *k, const double *x, const double *slip, double
         sum += k->masses[i] * float_pow2(x[2 * i + 1], &status);
     e = 0.5 * sum;
     memset(&out, 0, sizeof out);
-    set_error(&status, derivatives(k, x, slip, no_inputs, dx, &out));
+    set_error(&status, derivatives(k, x, slip, no_inputs, NULL, dx, &out));
     for (c = 0; c < k->n_chains; ++c) {
         e += 0.5 * out.mesh_stiffness[c] * float_pow2(out.mesh_elastic_deflection[c], &status);
         if (!k->rigid) {
@@ -542,7 +421,7 @@ int outputs(const drive_constants *k, const double *x, const double *slip, const
     /* what derivatives() leaves unset is 0, as Python's setdefault(..., 0)
      * and the zeros of an absent chain */
     memset(&out, 0, sizeof out);
-    status = derivatives(k, x, slip, inputs, dx, &out);
+    status = derivatives(k, x, slip, inputs, NULL, dx, &out);
     th2 = x[0];
     y[DRIVE_OUT_TABLE_ANGLE] = th2;
     y[DRIVE_OUT_TABLE_SPEED] = x[1];
@@ -591,19 +470,19 @@ int rk4_step(const drive_constants *k, const double *x, const double *slip, cons
     int i, status;
 
     /* Python raises at the first error and the step is discarded. */
-    if ((status = derivatives(k, x, slip, inputs, k1, NULL)) != DRIVE_OK)
+    if ((status = derivatives(k, x, slip, inputs, NULL, k1, NULL)) != DRIVE_OK)
         return status;
     for (i = 0; i < n; ++i)
         s[i] = x[i] + 0.5 * h * k1[i];
-    if ((status = derivatives(k, s, slip, inputs, k2, NULL)) != DRIVE_OK)
+    if ((status = derivatives(k, s, slip, inputs, NULL, k2, NULL)) != DRIVE_OK)
         return status;
     for (i = 0; i < n; ++i)
         s[i] = x[i] + 0.5 * h * k2[i];
-    if ((status = derivatives(k, s, slip, inputs, k3, NULL)) != DRIVE_OK)
+    if ((status = derivatives(k, s, slip, inputs, NULL, k3, NULL)) != DRIVE_OK)
         return status;
     for (i = 0; i < n; ++i)
         s[i] = x[i] + h * k3[i];
-    if ((status = derivatives(k, s, slip, inputs, k4, NULL)) != DRIVE_OK)
+    if ((status = derivatives(k, s, slip, inputs, NULL, k4, NULL)) != DRIVE_OK)
         return status;
     h6 = h / 6.0;
     for (i = 0; i < n; ++i)

@@ -9,9 +9,11 @@
  * for bit those of the Python model; tests/double_worm_drive/
  * test_claim_kernel_equality.py checks that.
  *
- * drive_constants.h (the drive_constants struct, the array bounds,
- * DIVERGENCE_BOUND and the output indices) is generated from the Python
- * sources by kernel/generate.py at build time; never edit or commit it.
+ * drive_constants.h (the drive_constants struct, the array bounds, the
+ * integrator's constants, the output indices and the state layout's
+ * functions) is generated from the Python sources by kernel/generate.py at
+ * build time; never edit or commit it.  twin_math.h holds the arithmetic
+ * rules (libm calls, float ** 2, Python's min and max) that every C twin shares.
  *
  * Compile as C99 with doubles evaluated in double precision and without
  * contraction or fast-math: cc -std=c99 -O2 -ffp-contract=off
@@ -23,6 +25,7 @@
 #include <stddef.h>
 
 #include "drive_constants.h"
+#include "twin_math.h"
 
 /* Exported from the ctypes library (compiled.py); a build that links the
  * kernel into something else (a native FMU) may define DRIVE_API empty and
@@ -40,8 +43,8 @@
  * same situations (in brackets); the first error of a call is kept. */
 enum drive_status {
     DRIVE_OK = 0,
-    DRIVE_DOMAIN_ERROR = 1, /* math.sin/math.cos of an infinite argument (ValueError) */
-    DRIVE_OVERFLOW = 2,     /* float ** 2 out of range (OverflowError) */
+    DRIVE_DOMAIN_ERROR = TWIN_DOMAIN_ERROR, /* math.sin/math.cos of an infinite argument (ValueError) */
+    DRIVE_OVERFLOW = TWIN_OVERFLOW,         /* float ** 2 out of range (OverflowError) */
     DRIVE_DIVERGED = 3,     /* after the steps a state entry is non-finite or beyond DIVERGENCE_BOUND */
     DRIVE_UNBALANCED = 4    /* the step gained energy that the inputs did not supply (integrator.energy_gained) */
 };
@@ -106,10 +109,11 @@ DRIVE_API double table_friction_limit(const drive_constants *k, double w2);
 DRIVE_API double table_friction(const drive_constants *k, double th2, double w2, double slip);
 
 /* equations.py; x has layout.py's n_states entries, slip 1 + n_chains
- * (table, worm A, worm B), inputs 3 (motor A, motor B, table load). */
+ * (table, worm A, worm B), inputs 3 (motor A, motor B, table load),
+ * friction_override NULL or 3 (worm A, worm B, table). */
 DRIVE_API double preload_force(const drive_constants *k, const double *x);
 DRIVE_API int derivatives(const drive_constants *k, const double *x, const double *slip, const double *inputs,
-                          double *dx, drive_forces *out);
+                          const double *friction_override, double *dx, drive_forces *out);
 DRIVE_API void update_slip(const drive_constants *k, const double *x, double *slip);
 DRIVE_API int energy(const drive_constants *k, const double *x, const double *slip, double *e);
 DRIVE_API double input_work(const drive_constants *k, const double *x0, const double *x1, const double *inputs);

@@ -17,32 +17,25 @@
  *     factored out, reassociated or precomputed differently;
  *   - x ** 2 is float_pow2() (libm pow, as CPython's float ** calls it),
  *     math.sin/cos/tan/sqrt are the libm functions called one by one, abs
- *     is fabs, max(a, b) and min(a, b) are py_max() and py_min() (Python
- *     keeps the first argument unless the second is strictly larger or
- *     smaller), sorted() is a stable ascending sort on <, math.ceil is ceil;
- *   - a Python exception is a setup_error holding the first error raised
+ *     is fabs, max(a, b) and min(a, b) are py_max() and py_min() (all in
+ *     twin_math.h), sorted() is a stable ascending sort on <, math.ceil is
+ *     ceil;
+ *   - a Python exception is an int code holding the first error raised
  *     (Python stops there; the C code may compute on, but the first error
- *     is the one reported, with Python's exception text);
+ *     is the one reported, with Python's exception text: report());
  *   - a Python / is fdiv() (ZeroDivisionError on a zero divisor), except
  *     where the divisor is a non-zero literal or a validated positive
  *     parameter, as in drive_kernel.c.
  *
- * Python values keep their type (drive_value): an int, a bool or a float
- * prints in a message as Python's repr prints it, and is a double in the
- * arithmetic.  That is exact where Python computes with ints instead (a
+ * A parameter value keeps its Python type (drive_value: float, int, bool or
+ * str), which parameters.value_text prints in a message; in the arithmetic it
+ * is a double.  That is exact where Python computes with ints instead (a
  * parameter given as a Python int) as long as the ints involved stay below
- * 2^53, which every validated Integer parameter does.  Known differences,
- * none reachable through an FMU's typed setters:
+ * 2^53, which every validated Integer parameter does.  Messages are built
+ * from the generated parameter table in the format of parameters.py
+ * (ParamSpec.rejection, value_text: numbers as %.17g); they are the same
+ * bytes as Python's, not an imitation of CPython's repr.  Known differences:
  *
- *   - a numeric parameter holding a string that float() accepts passes
- *     validation as in Python, but drive_setup() then refuses it
- *     (DRIVE_SETUP_UNSUPPORTED); Python raises a TypeError where it first
- *     computes with it, or ignores it if it never does;
- *   - float() of a string here knows ASCII only: Python also accepts
- *     Unicode digits and spaces;
- *   - repr() of a string escapes ASCII and Latin-1 exactly as Python; other
- *     code points are copied unescaped (Python escapes the non-printable
- *     ones, e.g. U+2028);
  *   - sorted() of eigenvalues that include a NaN may order them unlike
  *     Python's timsort (the setup is then meaningless anyway);
  *   - sum() is Python 3.11's, left to right (as in drive_kernel.c's
@@ -53,31 +46,18 @@
  *     cannot hold a NUL character nor exceed DRIVE_SETUP_STRING_MAX - 1
  *     bytes (an FMI string cannot either).
  *
- * The assembly solve needs equations.derivatives with friction_override,
- * which drive_kernel.c's derivatives() does not take:
- * derivatives_friction_override() below is that branch of
- * equations.derivatives, line for line, on the kernel's element functions.
+ * The assembly solve calls drive_kernel.c's derivatives() with equations.derivatives'
+ * friction_override.
  */
+/* mingw: C99 printf (two-digit exponents, "inf"), as glibc and Python print numbers */
+#define __USE_MINGW_ANSI_STDIO 1
 #include <errno.h>
-#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "drive_setup.h"
-
-/* CPython computes float arithmetic in IEEE double; x87 extended precision
- * (FLT_EVAL_METHOD 2) rounds intermediates differently. */
-#if FLT_EVAL_METHOD != 0
-#error "drive_setup.c needs double expressions evaluated in double precision (SSE2 on x86)"
-#endif
-#ifdef __FAST_MATH__
-#error "drive_setup.c must not be compiled with -ffast-math"
-#endif
-#if defined(__clang__)
-#pragma STDC FP_CONTRACT OFF
-#endif
 
 /* The calculated values written below come from signals.CALCULATED; a new or
  * removed one must be handled in drive_setup_calculated() as well. */
@@ -87,136 +67,42 @@
 
 /* math.pi */
 #define PI 3.141592653589793
-/* layout.TABLE */
-#define TABLE 0
+/* --- Python's exceptions ------------------------------------------------------ */
 
-/* --- CPython's math functions --------------------------------------------- */
+/* A Python exception is an int code, the first one raised (twin_math.h's set_error): 0 none,
+ * twin_math.h's TWIN_DOMAIN_ERROR and TWIN_OVERFLOW, and these; report() gives its type and text. */
+enum setup_exception {
+    ZERO_DIVISION = 16,  /* ZeroDivisionError("float division by zero") */
+    SINGULAR,            /* ValueError("singular linear system") */
+    CEIL_INFINITY,       /* OverflowError of math.ceil(inf) */
+    CEIL_NAN             /* ValueError of math.ceil(nan) */
+};
 
-/* libm through volatile pointers, so that the compiler neither rewrites
- * pow(x, 2.0) as x * x nor merges sin and cos into sincos: every call is
- * the separate libm call CPython makes.  (drive_kernel.c calls sin, cos and
- * exp directly for speed, and checks that glibc's sincos gives the same
- * bits; the setup runs once and need not rely on that.) */
-static double (*const volatile libm_sin)(double) = sin;
-static double (*const volatile libm_cos)(double) = cos;
-static double (*const volatile libm_tan)(double) = tan;
-static double (*const volatile libm_sqrt)(double) = sqrt;
-static double (*const volatile libm_pow)(double, double) = pow;
-
-/* A Python exception: the first one raised, with the text str(exception). */
-typedef struct setup_error {
-    int status;        /* drive_setup_status; DRIVE_SETUP_OK: none raised */
-    const char *text;  /* str() of the exception */
-} setup_error;
-
-static const char DOMAIN_ERROR_TEXT[] = "math domain error";
-/* float ** raises OverflowError(errno, strerror(errno)), whose str() is the repr of that tuple:
- * "(34, 'Numerical result out of range')" with glibc; report() writes it from this marker. */
-static const char POW_OVERFLOW_TEXT[] = "(ERANGE, strerror(ERANGE))";
-static const char ZERO_DIVISION_TEXT[] = "float division by zero";
-static const char SINGULAR_TEXT[] = "singular linear system";
-
-static void raise_error(setup_error *err, int status, const char *text)
+/* Does the exception `code` derive from ValueError? */
+static int value_error(int code)
 {
-    if (err->status == DRIVE_SETUP_OK) {
-        err->status = status;
-        err->text = text;
-    }
-}
-
-/* math.sin/cos/tan raise ValueError where libm returns NaN for a non-NaN
- * argument (an infinite one). */
-static double math_sin(double x, setup_error *err)
-{
-    double r = libm_sin(x);
-    if (isnan(r) && !isnan(x))
-        raise_error(err, DRIVE_SETUP_VALUE_ERROR, DOMAIN_ERROR_TEXT);
-    return r;
-}
-
-static double math_cos(double x, setup_error *err)
-{
-    double r = libm_cos(x);
-    if (isnan(r) && !isnan(x))
-        raise_error(err, DRIVE_SETUP_VALUE_ERROR, DOMAIN_ERROR_TEXT);
-    return r;
-}
-
-static double math_tan(double x, setup_error *err)
-{
-    double r = libm_tan(x);
-    if (isnan(r) && !isnan(x))
-        raise_error(err, DRIVE_SETUP_VALUE_ERROR, DOMAIN_ERROR_TEXT);
-    return r;
-}
-
-/* math.sqrt: ValueError below zero (-0.0 is fine). */
-static double math_sqrt(double x, setup_error *err)
-{
-    if (x < 0.0)
-        raise_error(err, DRIVE_SETUP_VALUE_ERROR, DOMAIN_ERROR_TEXT);
-    return libm_sqrt(x);
+    return code == TWIN_DOMAIN_ERROR || code == SINGULAR || code == CEIL_NAN;
 }
 
 /* math.ceil of a float: an int, so OverflowError for an infinity and
  * ValueError for NaN; the int is exact, so its float is ceil(x). */
-static double math_ceil(double x, setup_error *err)
+static double math_ceil(double x, int *err)
 {
     if (isinf(x))
-        raise_error(err, DRIVE_SETUP_OVERFLOW_ERROR, "cannot convert float infinity to integer");
+        set_error(err, CEIL_INFINITY);
     else if (isnan(x))
-        raise_error(err, DRIVE_SETUP_VALUE_ERROR, "cannot convert float NaN to integer");
+        set_error(err, CEIL_NAN);
     return ceil(x);
 }
 
-/* x ** 2 for a float x, as CPython 3.11's float_pow (drive_kernel.c's
- * float_pow2): the special values without libm, then pow(|x|, 2), and
- * OverflowError when errno reports a range error on a non-zero result. */
-static double float_pow2(double x, setup_error *err)
-{
-    double r;
-    if (isnan(x))
-        return x;
-    if (isinf(x))
-        return fabs(x);
-    if (x == 0.0)
-        return 0.0;
-    if (x < 0.0)
-        x = -x;
-    if (x == 1.0)
-        return 1.0;
-    errno = 0;
-    r = libm_pow(x, 2.0);
-    if (errno == 0) {
-        if (r == HUGE_VAL || r == -HUGE_VAL)
-            errno = ERANGE;
-    } else if (errno == ERANGE && r == 0.0) {
-        errno = 0;
-    }
-    if (errno != 0)
-        raise_error(err, DRIVE_SETUP_OVERFLOW_ERROR, POW_OVERFLOW_TEXT);
-    return r;
-}
-
 /* a / b for floats: ZeroDivisionError on b == 0. */
-static double fdiv(double a, double b, setup_error *err)
+static double fdiv(double a, double b, int *err)
 {
     if (b == 0.0) {
-        raise_error(err, DRIVE_SETUP_ZERO_DIVISION_ERROR, ZERO_DIVISION_TEXT);
+        set_error(err, ZERO_DIVISION);
         return a * b;  /* never used: Python has raised */
     }
     return a / b;
-}
-
-/* max(a, b) and min(a, b) of two floats: the first unless the second is strictly beyond it. */
-static double py_max(double a, double b)
-{
-    return b > a ? b : a;
-}
-
-static double py_min(double a, double b)
-{
-    return b < a ? b : a;
 }
 
 /* --- text: a message into the caller's buffer ------------------------------------ */
@@ -259,214 +145,36 @@ static void put_int(text *t, long long v)
     put(t, buf);
 }
 
-/* --- Python's repr and format -------------------------------------------------------- */
+/* --- parameters.value_text: the one format of a value in a message ---------------------- */
 
-static int is_digit(char c)
+/* A number as "%.17g" (17 significant digits, exact for every double, as Python's format(x, '.17g')),
+ * "nan" whatever its sign, "inf" and "-inf" whatever the C library, and '.' whatever the locale's radix. */
+static void put_number(text *t, double x)
 {
-    return c >= '0' && c <= '9';
-}
-
-/* The decimal 0.d1 d2 ... dn x 10^decpt as a double: strtod is correctly
- * rounded, and the text has no radix character, so the locale does not matter. */
-static double decimal_value(const char *digits, int n, int decpt)
-{
-    char buf[48];
-    memcpy(buf, digits, (size_t)n);
-    snprintf(buf + n, sizeof buf - (size_t)n, "e%d", decpt - n);
-    return strtod(buf, NULL);
-}
-
-/* The digits of printf's "%.{precision}e" of x (correctly rounded) and the decimal-point position. */
-static int e_digits(double x, int precision, char *digits, int *decpt)
-{
-    char buf[64];
+    char buf[40];
     const char *s;
-    int n = 0;
-    snprintf(buf, sizeof buf, "%.*e", precision, x);
-    for (s = buf; *s != '\0' && *s != 'e'; ++s)
-        if (is_digit(*s))  /* skips the locale's radix character */
-            digits[n++] = *s;
-    *decpt = (*s == 'e' ? (int)strtol(s + 1, NULL, 10) : 0) + 1;
-    return n;
-}
-
-/* The next n-digit decimal above 0.d1..dn x 10^decpt. */
-static void increment_digits(char *digits, int n, int *decpt)
-{
-    int i = n - 1;
-    while (i >= 0 && digits[i] == '9')
-        digits[i--] = '0';
-    if (i >= 0) {
-        digits[i]++;
-    } else {
-        digits[0] = '1';
-        *decpt += 1;
-    }
-}
-
-/* Shortest digits that read back as x > 0 (finite), as CPython's repr
- * (dtoa mode 0): "%.{p-1}e" for p = 1 .. 17, the first that round-trips.
- * For a power of two the gap to the next double below is half the gap
- * above, and the correctly rounded p digits may lie below, outside it,
- * while the next p-digit decimal above still reads back as x: dtoa
- * returns that one, and so does this. */
-static int shortest_digits(double x, char *digits, int *decpt)
-{
-    int p, n = 0, exponent;
-    const int asymmetric = frexp(x, &exponent) == 0.5 && x > DBL_MIN;
-    for (p = 1; p <= 17; ++p) {
-        n = e_digits(x, p - 1, digits, decpt);
-        if (decimal_value(digits, n, *decpt) == x)
-            break;
-        if (asymmetric) {
-            increment_digits(digits, n, decpt);
-            if (decimal_value(digits, n, *decpt) == x)
-                break;
-        }
-    }
-    while (n > 1 && digits[n - 1] == '0')
-        --n;
-    return n;
-}
-
-/* repr(x) of a float: the shortest round-trip digits, positional for a
- * decimal exponent in [-4, 16), else scientific with a two-digit exponent;
- * '.0' after an integral positional value. */
-static void put_float_repr(text *t, double x)
-{
-    char digits[24];
-    int n, decpt, i;
-    if (isnan(x)) {
-        put(t, "nan");
+    if (isnan(x) || isinf(x)) {
+        put(t, isnan(x) ? "nan" : x > 0.0 ? "inf" : "-inf");
         return;
     }
-    if (isinf(x)) {
-        put(t, x > 0.0 ? "inf" : "-inf");
-        return;
-    }
-    if (signbit(x))
-        put_char(t, '-');
-    x = fabs(x);
-    if (x == 0.0) {
-        put(t, "0.0");
-        return;
-    }
-    n = shortest_digits(x, digits, &decpt);
-    if (decpt <= -4 || decpt > 16) {
-        int e = decpt - 1;
-        put_char(t, digits[0]);
-        if (n > 1) {
-            put_char(t, '.');
-            for (i = 1; i < n; ++i)
-                put_char(t, digits[i]);
-        }
-        put_char(t, 'e');
-        put_char(t, e < 0 ? '-' : '+');
-        if (e < 0)
-            e = -e;
-        if (e < 10)
-            put_char(t, '0');
-        put_int(t, e);
-    } else if (decpt <= 0) {
-        put(t, "0.");
-        for (i = 0; i < -decpt; ++i)
-            put_char(t, '0');
-        for (i = 0; i < n; ++i)
-            put_char(t, digits[i]);
-    } else if (decpt < n) {
-        for (i = 0; i < n; ++i) {
-            if (i == decpt)
-                put_char(t, '.');
-            put_char(t, digits[i]);
-        }
-    } else {
-        for (i = 0; i < n; ++i)
-            put_char(t, digits[i]);
-        for (i = n; i < decpt; ++i)
-            put_char(t, '0');
-        put(t, ".0");
-    }
-}
-
-size_t drive_setup_float_repr(double x, char *out, size_t n)
-{
-    text t;
-    text_init(&t, out, n);
-    put_float_repr(&t, x);
-    return t.len;
-}
-
-/* f"{x:.{precision}g}": printf's %g (the same rules and correct rounding),
- * but 'nan' whatever its sign, and '.' whatever the locale's radix. */
-static void put_format_g(text *t, double x, int precision)
-{
-    char buf[64];
-    const char *s;
-    if (isnan(x)) {
-        put(t, "nan");
-        return;
-    }
-    snprintf(buf, sizeof buf, "%.*g", precision, x);
+    snprintf(buf, sizeof buf, "%.17g", x);
     for (s = buf; *s != '\0'; ++s) {
-        if (is_digit(*s) || *s == '-' || *s == '+' || (*s >= 'a' && *s <= 'z')) {
+        if ((*s >= '0' && *s <= '9') || *s == '-' || *s == '+' || *s == 'e') {
             put_char(t, *s);
-        } else {
+        } else {  /* the radix character, perhaps several bytes: a digit always follows it */
             put_char(t, '.');
-            while (s[1] != '\0' && !is_digit(s[1]) && s[1] != 'e')
+            while (s[1] != '\0' && !(s[1] >= '0' && s[1] <= '9'))
                 ++s;
         }
     }
 }
 
-static void put_hex_escape(text *t, unsigned long ch)
+size_t drive_setup_number_text(double x, char *out, size_t n)
 {
-    static const char hex[] = "0123456789abcdef";
-    put_char(t, '\\');
-    put_char(t, 'x');
-    put_char(t, hex[(ch >> 4) & 0xf]);
-    put_char(t, hex[ch & 0xf]);
-}
-
-/* repr(s) of a str (UTF-8): single quotes unless s holds ' and no ",
- * backslash escapes for the quote, \\, \t, \n, \r, \xNN for the other
- * controls and the non-printable Latin-1 characters (U+0080..U+00A0,
- * U+00AD); other characters as they are. */
-static void put_string_repr(text *t, const char *s)
-{
-    const char quote = (strchr(s, '\'') != NULL && strchr(s, '"') == NULL) ? '"' : '\'';
-    const unsigned char *u = (const unsigned char *)s;
-    put_char(t, quote);
-    while (*u != '\0') {
-        unsigned long ch = *u;
-        size_t len = 1, i;
-        if (ch >= 0xc0 && ch < 0xe0 && (u[1] & 0xc0) == 0x80) {
-            ch = ((ch & 0x1f) << 6) | (u[1] & 0x3f);
-            len = 2;
-        } else if (ch >= 0xe0 && ch < 0xf0 && (u[1] & 0xc0) == 0x80 && (u[2] & 0xc0) == 0x80) {
-            len = 3;
-        } else if (ch >= 0xf0 && (u[1] & 0xc0) == 0x80 && (u[2] & 0xc0) == 0x80 && (u[3] & 0xc0) == 0x80) {
-            len = 4;
-        }
-        if (len == 1 && (ch == (unsigned char)quote || ch == '\\')) {
-            put_char(t, '\\');
-            put_char(t, (char)ch);
-        } else if (len == 1 && ch == '\t') {
-            put(t, "\\t");
-        } else if (len == 1 && ch == '\n') {
-            put(t, "\\n");
-        } else if (len == 1 && ch == '\r') {
-            put(t, "\\r");
-        } else if (len == 1 && (ch < 0x20 || ch >= 0x7f)) {
-            put_hex_escape(t, ch);  /* a control, DEL, or a byte that is no UTF-8 */
-        } else if (len == 2 && (ch <= 0xa0 || ch == 0xad)) {
-            put_hex_escape(t, ch);
-        } else {
-            for (i = 0; i < len; ++i)
-                put_char(t, (char)u[i]);
-        }
-        u += len;
-    }
-    put_char(t, quote);
+    text t;
+    text_init(&t, out, n);
+    put_number(&t, x);
+    return t.len;
 }
 
 /* --- parameter values -------------------------------------------------------------- */
@@ -481,153 +189,28 @@ static drive_value *mutable_value_at(drive_parameters_values *p, int index)
     return (drive_value *)((char *)p + drive_parameter_rules[index].offset);
 }
 
-/* repr(value) */
-static void put_value_repr(text *t, const drive_value *v)
+/* parameters.value_text(value) */
+static void put_value_text(text *t, const drive_value *v)
 {
     switch (v->type) {
     case DRIVE_VALUE_REAL:
-        put_float_repr(t, v->real);
+        put_number(t, v->real);
         break;
     case DRIVE_VALUE_INTEGER:
-        put_int(t, v->integer);
+        put_number(t, (double)v->integer);
         break;
     case DRIVE_VALUE_BOOLEAN:
-        put(t, v->integer ? "True" : "False");
+        put(t, v->integer ? "true" : "false");
         break;
     default:
-        put_string_repr(t, v->string);
+        put_char(t, '\'');
+        put(t, v->string);
+        put_char(t, '\'');
         break;
     }
 }
 
-/* type(value).__name__ */
-static const char *type_name(const drive_value *v)
-{
-    switch (v->type) {
-    case DRIVE_VALUE_REAL:
-        return "float";
-    case DRIVE_VALUE_INTEGER:
-        return "int";
-    case DRIVE_VALUE_BOOLEAN:
-        return "bool";
-    default:
-        return "str";
-    }
-}
-
-/* Python's whitespace below 128 (str.isspace) */
-static int is_python_space(char c)
-{
-    return c == ' ' || (c >= '\t' && c <= '\r') || (c >= '\x1c' && c <= '\x1f');
-}
-
-static int matches_word(const char *s, const char *end, const char *word)
-{
-    for (; *word != '\0'; ++s, ++word) {
-        char c;
-        if (s >= end)
-            return 0;
-        c = *s;
-        if (c >= 'A' && c <= 'Z')
-            c = (char)(c - 'A' + 'a');
-        if (c != *word)
-            return 0;
-    }
-    return s == end;
-}
-
-/* float(s) of a str: 1 and *out if Python's float() accepts s, else 0.
- * PyFloat_FromString: strip whitespace, underscores only between digits,
- * then [sign] (inf | infinity | nan) case-insensitively or
- * [sign] (digits [. [digits]] | . digits) [(e|E) [sign] digits]. */
-static int python_float_of_string(const char *s, double *out)
-{
-    char clean[DRIVE_SETUP_STRING_MAX], number[DRIVE_SETUP_STRING_MAX + 32];
-    const char *begin = s, *end = s + strlen(s), *c;
-    char prev = '\0';
-    size_t n = 0, nd = 0;
-    int negative = 0, exp_negative = 0, n_int = 0, n_frac = 0;
-    long exponent = 0;
-    for (c = s; c < end; ++c)
-        if ((unsigned char)*c >= 0x80)
-            return 0;  /* Unicode digits and spaces: not handled here (see the header) */
-    if (end - s >= (long)sizeof clean)
-        return 0;
-    while (begin < end && is_python_space(*begin))
-        ++begin;
-    while (begin < end - 1 && is_python_space(end[-1]))
-        --end;
-    /* _Py_string_to_number_with_underscores */
-    for (c = begin; c < end; ++c) {
-        if (*c == '_') {
-            if (!is_digit(prev))
-                return 0;
-        } else {
-            if (prev == '_' && !is_digit(*c))
-                return 0;
-            clean[n++] = *c;
-        }
-        prev = *c;
-    }
-    if (prev == '_')
-        return 0;
-    begin = clean;
-    end = clean + n;
-    if (begin < end && (*begin == '+' || *begin == '-'))
-        negative = *begin++ == '-';
-    if (matches_word(begin, end, "inf") || matches_word(begin, end, "infinity")) {
-        *out = negative ? -HUGE_VAL : HUGE_VAL;
-        return 1;
-    }
-    if (matches_word(begin, end, "nan")) {
-        *out = NAN;
-        return 1;
-    }
-    if (negative)
-        number[nd++] = '-';
-    for (c = begin; c < end && is_digit(*c); ++c, ++n_int)
-        number[nd++] = *c;
-    if (c < end && *c == '.')
-        for (++c; c < end && is_digit(*c); ++c, ++n_frac)
-            number[nd++] = *c;
-    if (n_int + n_frac == 0)
-        return 0;
-    if (c < end && (*c == 'e' || *c == 'E')) {
-        const char *e = c + 1;
-        if (e < end && (*e == '+' || *e == '-'))
-            exp_negative = *e++ == '-';
-        if (e == end || !is_digit(*e))
-            return 0;  /* dtoa backs up to before the 'e': not all of s is consumed */
-        for (; e < end && is_digit(*e); ++e)
-            if (exponent < 100000)  /* saturates, as dtoa: 1e100000 is inf, 1e-100000 is 0 */
-                exponent = exponent * 10 + (*e - '0');
-        c = e;
-    }
-    if (c != end)
-        return 0;
-    if (exp_negative)
-        exponent = -exponent;
-    snprintf(number + nd, sizeof number - nd, "e%ld", exponent - n_frac);
-    *out = strtod(number, NULL);  /* no radix character: independent of the locale */
-    return 1;
-}
-
-/* float(value), NaN where Python's float() raises (check() turns both into the same error). */
-static double python_float(const drive_value *v)
-{
-    double x;
-    switch (v->type) {
-    case DRIVE_VALUE_REAL:
-        return v->real;
-    case DRIVE_VALUE_INTEGER:
-    case DRIVE_VALUE_BOOLEAN:
-        return (double)v->integer;
-    default:
-        return python_float_of_string(v->string, &x) ? x : NAN;
-    }
-}
-
-/* The value of a validated numeric parameter in arithmetic (drive_setup() refuses strings first). */
+/* The value of a numeric parameter in arithmetic (validation refuses a string for one). */
 static double num(const drive_value *v)
 {
     return v->type == DRIVE_VALUE_REAL ? v->real : (double)v->integer;
@@ -668,7 +251,7 @@ int drive_setup_parameter_index(const char *name)
     return -1;
 }
 
-static int store(drive_parameters_values *p, int index, int type, double real, int integer, const char *string,
+static int store_value(drive_parameters_values *p, int index, int type, double real, int integer, const char *string,
                  char *message, size_t n)
 {
     text msg;
@@ -703,42 +286,39 @@ static int store(drive_parameters_values *p, int index, int type, double real, i
     return DRIVE_SETUP_OK;
 }
 
-/* parameters.validate: `if name not in SPECS: raise ValueError(f"unknown parameter {name!r}")` */
+/* parameters.validate: `if name not in SPECS: raise ValueError(f"unknown parameter {value_text(name)}")` */
 static int index_of(const char *name, char *message, size_t n)
 {
     int index = drive_setup_parameter_index(name);
     if (index < 0) {
         text msg;
         text_init(&msg, message, n);
-        if (name == NULL) {
-            put(&msg, "unknown parameter None");
-        } else {
-            put(&msg, "unknown parameter ");
-            put_string_repr(&msg, name);
-        }
+        put(&msg, "unknown parameter '");
+        put(&msg, name != NULL ? name : "(NULL)");
+        put(&msg, "'");
     }
     return index;
 }
 
 int drive_setup_set_real_index(drive_parameters_values *p, int index, double value, char *message, size_t n)
 {
-    return store(p, index, DRIVE_VALUE_REAL, value, 0, NULL, message, n);
+    return store_value(p, index, DRIVE_VALUE_REAL, value, 0, NULL, message, n);
 }
 
 int drive_setup_set_integer_index(drive_parameters_values *p, int index, int value, char *message, size_t n)
 {
-    return store(p, index, DRIVE_VALUE_INTEGER, 0.0, value, NULL, message, n);
+    return store_value(p, index, DRIVE_VALUE_INTEGER, 0.0, value, NULL, message, n);
 }
 
 int drive_setup_set_boolean_index(drive_parameters_values *p, int index, int value, char *message, size_t n)
 {
-    return store(p, index, DRIVE_VALUE_BOOLEAN, 0.0, value != 0, NULL, message, n);
+    return store_value(p, index, DRIVE_VALUE_BOOLEAN, 0.0, value != 0, NULL, message, n);
 }
 
 int drive_setup_set_string_index(drive_parameters_values *p, int index, const char *value, char *message,
                                  size_t n)
 {
-    return store(p, index, DRIVE_VALUE_STRING, 0.0, 0, value, message, n);
+    return store_value(p, index, DRIVE_VALUE_STRING, 0.0, 0, value, message, n);
 }
 
 int drive_setup_set_real(drive_parameters_values *p, const char *name, double value, char *message, size_t n)
@@ -773,50 +353,6 @@ static int is_kind(const drive_parameter *spec, const char *kind)
     return strcmp(spec->kind, kind) == 0;
 }
 
-/* repr(self.low) / repr(self.high): an int bound prints without '.0' */
-static void put_bound_repr(text *t, double bound, int is_integer)
-{
-    if (is_integer)
-        put_int(t, (long long)bound);
-    else
-        put_float_repr(t, bound);
-}
-
-/* ParamSpec.range_text */
-static void range_text(text *t, int index)
-{
-    const drive_parameter *spec = &drive_parameters[index];
-    const drive_parameter_rule *rule = &drive_parameter_rules[index];
-    int i;
-    if (rule->n_choices > 0) {
-        put(t, "one of ");
-        for (i = 0; i < rule->n_choices; ++i) {
-            if (i > 0)
-                put(t, ", ");
-            if (rule->choice_type == DRIVE_VALUE_INTEGER)
-                put_int(t, rule->choice_integer[i]);
-            else
-                put_string_repr(t, rule->choice_string[i]);
-        }
-        return;
-    }
-    if (is_kind(spec, "Boolean")) {
-        put(t, "true or false");
-        return;
-    }
-    put(t, (!spec->has_low || spec->low_open) ? "(" : "[");
-    if (spec->has_low)
-        put_bound_repr(t, spec->low, rule->low_integer);
-    else
-        put(t, "-inf");
-    put(t, ", ");
-    if (spec->has_high)
-        put_bound_repr(t, spec->high, rule->high_integer);
-    else
-        put(t, "inf");
-    put(t, (!spec->has_high || spec->high_open) ? ")" : "]");
-}
-
 /* `value in self.choices` */
 static int in_choices(const drive_parameter_rule *rule, const drive_value *value, double v_int)
 {
@@ -843,7 +379,7 @@ static int check(int index, const drive_value *value, text *msg)
     } else if (is_kind(spec, "Boolean")) {
         ok = value->type == DRIVE_VALUE_BOOLEAN;
     } else {
-        const double v = python_float(value);  /* float(value), NaN where it raises */
+        const double v = value->type == DRIVE_VALUE_STRING ? NAN : num(value);  /* numbers only */
         ok = isfinite(v);
         if (ok && is_kind(spec, "Integer"))
             ok = v == trunc(v);
@@ -854,97 +390,53 @@ static int check(int index, const drive_value *value, text *msg)
         if (ok && spec->has_high)
             ok = spec->high_open ? v < spec->high : v <= spec->high;
     }
-    if (!ok) {
+    if (!ok) {  /* ParamSpec.rejection */
+        const char *space = spec->unit[0] != '\0' ? " " : "";
         put(msg, "parameter ");
         put(msg, spec->name);
         put(msg, " = ");
-        put_value_repr(msg, value);
+        put_value_text(msg, value);
+        put(msg, space);
+        put(msg, spec->unit);
         put(msg, " is out of range; allowed: ");
-        range_text(msg, index);
+        put(msg, spec->range_text);
+        put(msg, space);
+        put(msg, spec->unit);
         return DRIVE_SETUP_VALUE_ERROR;
     }
     return DRIVE_SETUP_OK;
-}
-
-/* a < b of two validated values: numbers as numbers, str with str by code
- * point (UTF-8 byte order is code point order), else TypeError. */
-static int python_less(const drive_value *a, const drive_value *b, int *result, text *msg)
-{
-    const int a_str = a->type == DRIVE_VALUE_STRING, b_str = b->type == DRIVE_VALUE_STRING;
-    if (a_str && b_str) {
-        *result = strcmp(a->string, b->string) < 0;
-    } else if (a_str || b_str) {
-        put(msg, "'<' not supported between instances of '");
-        put(msg, type_name(a));
-        put(msg, "' and '");
-        put(msg, type_name(b));
-        put(msg, "'");
-        return DRIVE_SETUP_TYPE_ERROR;
-    } else {
-        *result = python_float(a) < python_float(b);
-    }
-    return DRIVE_SETUP_OK;
-}
-
-/* value == x for a float x: a str is never equal to a number */
-static int python_equals(const drive_value *v, double x)
-{
-    return v->type != DRIVE_VALUE_STRING && python_float(v) == x;
 }
 
 int drive_setup_validate(const drive_parameters_values *p, char *message, size_t n)
 {
     text msg;
-    int i, status, below;
+    int i, status;
     text_init(&msg, message, n);
     for (i = 0; i < DRIVE_N_PARAMETERS; ++i)
         if ((status = check(i, value_at(p, i), &msg)) != DRIVE_SETUP_OK)
             return status;
-    if ((status = python_less(&p->worm_staticFrictionCoefficient, &p->worm_frictionCoefficient, &below, &msg)))
-        return status;
-    if (below) {
+    /* every numeric value is a number now */
+    if (num(&p->worm_staticFrictionCoefficient) < num(&p->worm_frictionCoefficient)) {
         put(&msg, "parameter worm.staticFrictionCoefficient = ");
-        put_value_repr(&msg, &p->worm_staticFrictionCoefficient);
+        put_value_text(&msg, &p->worm_staticFrictionCoefficient);
         put(&msg, " is below worm.frictionCoefficient = ");
-        put_value_repr(&msg, &p->worm_frictionCoefficient);
+        put_value_text(&msg, &p->worm_frictionCoefficient);
         put(&msg, "; allowed: >= worm.frictionCoefficient");
         return DRIVE_SETUP_VALUE_ERROR;
     }
-    if ((status = python_less(&p->table_staticTorque, &p->table_coulombTorque, &below, &msg)))
-        return status;
-    if (below) {
+    if (num(&p->table_staticTorque) < num(&p->table_coulombTorque)) {
         put(&msg, "parameter table.staticTorque = ");
-        put_value_repr(&msg, &p->table_staticTorque);
+        put_value_text(&msg, &p->table_staticTorque);
         put(&msg, " is below table.coulombTorque = ");
-        put_value_repr(&msg, &p->table_coulombTorque);
+        put_value_text(&msg, &p->table_coulombTorque);
         put(&msg, "; allowed: >= table.coulombTorque");
         return DRIVE_SETUP_VALUE_ERROR;
     }
-    if (p->worm_rigid.integer && python_equals(&p->drive_mode, 1.0) && !python_equals(&p->preload_assemblyForce, 0.0)) {
+    if (p->worm_rigid.integer && num(&p->drive_mode) == 1.0 && num(&p->preload_assemblyForce) != 0.0) {
         put(&msg, "parameter preload.assemblyForce = ");
-        put_value_repr(&msg, &p->preload_assemblyForce);
+        put_value_text(&msg, &p->preload_assemblyForce);
         put(&msg, " needs the worm's axial degree of freedom; allowed: 0 when worm.rigid is true");
         return DRIVE_SETUP_VALUE_ERROR;
-    }
-    return DRIVE_SETUP_OK;
-}
-
-/* Not in Python (see the header): the arithmetic below needs numbers. */
-static int numbers_only(const drive_parameters_values *p, char *message, size_t n)
-{
-    int i;
-    for (i = 0; i < DRIVE_N_PARAMETERS; ++i) {
-        const drive_value *v = value_at(p, i);
-        if (!is_kind(&drive_parameters[i], "String") && v->type == DRIVE_VALUE_STRING) {
-            text msg;
-            text_init(&msg, message, n);
-            put(&msg, "parameter ");
-            put(&msg, drive_parameters[i].name);
-            put(&msg, " = ");
-            put_value_repr(&msg, v);
-            put(&msg, " is a string, which the native setup cannot compute with; allowed: a number");
-            return DRIVE_SETUP_UNSUPPORTED;
-        }
     }
     return DRIVE_SETUP_OK;
 }
@@ -960,7 +452,7 @@ typedef struct preset_values {
     double ste_amplitudes[3];
 } preset_values;
 
-static void paper_preset(preset_values *pre, setup_error *err)
+static void paper_preset(preset_values *pre, int *err)
 {
     const double I1 = 3.255e-2, I2 = 46.101;
     const double r1 = 400.0 / 5128.0;
@@ -978,7 +470,7 @@ static void paper_preset(preset_values *pre, setup_error *err)
 }
 
 static void iso6336_mesh_stiffness(int z1, int z2, double face_width, double contact_ratio, double *k_mean,
-                                   double *ratio, setup_error *err)
+                                   double *ratio, int *err)
 {
     const double q = 0.04723 + 0.15551 / z1 + 0.25791 / z2;
     const double c_single = fdiv(0.8, q, err);  /* N/(mm.um) */
@@ -992,7 +484,7 @@ static void iso6336_mesh_stiffness(int z1, int z2, double face_width, double con
     *k_mean = k_mean_;
 }
 
-static double contact_ratio(double module, int z1, int z2, double alpha, setup_error *err)
+static double contact_ratio(double module, int z1, int z2, double alpha, int *err)
 {
     const double r1 = module * z1 / 2, r2 = module * z2 / 2;
     const double ra1 = r1 + module, ra2 = r2 + module;
@@ -1009,7 +501,7 @@ static double contact_ratio(double module, int z1, int z2, double alpha, setup_e
     return fdiv(path, PI * module * math_cos(alpha, err), err);
 }
 
-static void iso6336_preset(const drive_parameters_values *values, preset_values *pre, setup_error *err)
+static void iso6336_preset(const drive_parameters_values *values, preset_values *pre, int *err)
 {
     const double m = num(&values->gear_module);
     const int z1 = py_int(&values->gear_pinionTeeth), z2 = py_int(&values->gear_wheelTeeth);
@@ -1038,7 +530,7 @@ static void custom_preset(const drive_parameters_values *values, preset_values *
 }
 
 /* PRESETS[values["preset"]](values) */
-static void presets(const drive_parameters_values *values, preset_values *pre, setup_error *err)
+static void presets(const drive_parameters_values *values, preset_values *pre, int *err)
 {
     const char *name = values->preset.string;
     if (strcmp(name, "paper") == 0)
@@ -1051,19 +543,19 @@ static void presets(const drive_parameters_values *values, preset_values *pre, s
 
 /* --- elements.py: worm kinematics and efficiencies --------------------------------------- */
 
-static double worm_lead(double wheel_radius, double ratio, setup_error *err)
+static double worm_lead(double wheel_radius, double ratio, int *err)
 {
     return fdiv(wheel_radius, ratio, err);
 }
 
-static double worm_pitch_radius(double wheel_radius, double ratio, double lead_angle, setup_error *err)
+static double worm_pitch_radius(double wheel_radius, double ratio, double lead_angle, int *err)
 {
     const double lead = worm_lead(wheel_radius, ratio, err);
     return fdiv(lead, math_tan(lead_angle, err), err);
 }
 
 static void worm_efficiencies(double lead_angle, double mu, double normal_pressure_angle, double *eta_forward,
-                              double *eta_back, setup_error *err)
+                              double *eta_back, int *err)
 {
     const double ca = math_cos(normal_pressure_angle, err), tl = math_tan(lead_angle, err);
     double numerator, denominator;
@@ -1075,7 +567,7 @@ static void worm_efficiencies(double lead_angle, double mu, double normal_pressu
     *eta_back = fdiv(numerator, denominator, err);
 }
 
-static int self_locking(double lead_angle, double mu_static, double normal_pressure_angle, setup_error *err)
+static int self_locking(double lead_angle, double mu_static, double normal_pressure_angle, int *err)
 {
     const double tl = math_tan(lead_angle, err);
     return tl <= fdiv(mu_static, math_cos(normal_pressure_angle, err), err);
@@ -1083,41 +575,7 @@ static int self_locking(double lead_angle, double mu_static, double normal_press
 
 /* --- layout.py ------------------------------------------------------------------------------ */
 
-static int chain_size(const drive_constants *k)
-{
-    return k->rigid ? 1 : 3;
-}
-
-static int n_coords(const drive_constants *k)
-{
-    return 1 + k->n_chains * chain_size(k);
-}
-
-static int n_states(const drive_constants *k)
-{
-    return 2 * n_coords(k);
-}
-
-/* StateLayout.chain(c).phi, .z and .pinion (phi and z only for compliant worms) */
-static int chain_phi(const drive_constants *k, int c)
-{
-    return 1 + c * chain_size(k);
-}
-
-static int chain_z(const drive_constants *k, int c)
-{
-    return 1 + c * chain_size(k) + 1;
-}
-
-static int chain_pinion(const drive_constants *k, int c)
-{
-    return k->rigid ? 1 + c * chain_size(k) : 1 + c * chain_size(k) + 2;
-}
-
-static int position(int coordinate)
-{
-    return 2 * coordinate;
-}
+/* chain_size, n_coords, n_states, chain_phi, chain_z, chain_pinion and position: drive_constants.h */
 
 int drive_setup_n_states(const drive_constants *k)
 {
@@ -1132,7 +590,7 @@ int drive_setup_n_slips(const drive_constants *k)
 /* --- constants.py ---------------------------------------------------------------------------- */
 
 /* constants.drive_constants(p) of validated values; *k is zeroed first. */
-static void drive_constants_of(const drive_parameters_values *p, drive_constants *k, setup_error *err)
+static void drive_constants_of(const drive_parameters_values *p, drive_constants *k, int *err)
 {
     const drive_value *const ste_phases[3] = {&p->mesh_ste1_phase, &p->mesh_ste2_phase, &p->mesh_ste3_phase};
     preset_values pre;
@@ -1270,7 +728,7 @@ static void drive_constants_of(const drive_parameters_values *p, drive_constants
 
 /* Solve a x = b (n <= N_MAX) by Gaussian elimination with partial pivoting;
  * ValueError("singular linear system") if a is numerically singular. */
-static void solve(int n, const double a[N_MAX][N_MAX], const double *b, double *x, setup_error *err)
+static void solve(int n, const double a[N_MAX][N_MAX], const double *b, double *x, int *err)
 {
     double m[N_MAX][N_MAX + 1], scale = 0.0, pivot, f, s;
     int i, j, col, piv, r, c, first = 1;
@@ -1296,7 +754,7 @@ static void solve(int n, const double a[N_MAX][N_MAX], const double *b, double *
             if (fabs(m[r][col]) > fabs(m[piv][col]))
                 piv = r;
         if (fabs(m[piv][col]) <= 1e-14 * scale) {
-            raise_error(err, DRIVE_SETUP_VALUE_ERROR, SINGULAR_TEXT);
+            set_error(err, SINGULAR);
             return;
         }
         if (piv != col)
@@ -1324,7 +782,7 @@ static void solve(int n, const double a[N_MAX][N_MAX], const double *b, double *
 
 /* Eigenvalues of a real symmetric matrix by the cyclic Jacobi method,
  * ascending (tol = 1e-14, max_sweeps = 100). */
-static void symmetric_eigenvalues(int n, const double a[N_MAX][N_MAX], double *out, setup_error *err)
+static void symmetric_eigenvalues(int n, const double a[N_MAX][N_MAX], double *out, int *err)
 {
     const double tol = 1e-14;
     const int max_sweeps = 100;
@@ -1437,7 +895,7 @@ static void stiffness_matrix(const drive_constants *k, double kmat[N_MAX][N_MAX]
 }
 
 /* Undamped natural frequencies [rad/s] of stiffness_matrix, ascending; out[n_coords(k)]. */
-static void natural_frequencies(const drive_constants *k, double *out, setup_error *err)
+static void natural_frequencies(const drive_constants *k, double *out, int *err)
 {
     double kmat[N_MAX][N_MAX], a[N_MAX][N_MAX], s[N_MAX], lam[N_MAX];
     const int n = n_coords(k);
@@ -1455,12 +913,10 @@ static void natural_frequencies(const drive_constants *k, double *out, setup_err
 
 /* --- integrator.py ------------------------------------------------------------------------- */
 
-/* STEP_RULE_FACTOR, STEP_RULE_BASE */
-#define STEP_RULE_FACTOR 0.2
-#define STEP_RULE_BASE 1e-3
+/* STEP_RULE_FACTOR, STEP_RULE_BASE and RK4_STABILITY_LIMIT: drive_constants.h */
 
 /* Internal step [s] of the automatic rule: 1 ms / ceil(1 ms omega_max / STEP_RULE_FACTOR). */
-static double automatic_step(double omega_max, setup_error *err)
+static double automatic_step(double omega_max, int *err)
 {
     const double h_raw = fdiv(STEP_RULE_FACTOR, omega_max, err);
     const double n = math_ceil(fdiv(STEP_RULE_BASE, h_raw, err), err);
@@ -1468,97 +924,12 @@ static double automatic_step(double omega_max, setup_error *err)
 }
 
 /* Largest internal step [s] inside RK4's stability limit for the stiffest mode, 2 sqrt(2) / omega_max. */
-static double stable_step_limit(double omega_max, setup_error *err)
+static double stable_step_limit(double omega_max, int *err)
 {
-    const double RK4_STABILITY_LIMIT = 2.0 * libm_sqrt(2.0);
     return fdiv(RK4_STABILITY_LIMIT, omega_max, err);
 }
 
-/* --- equations.py: derivatives with friction_override ---------------------------------------- */
-
-/* equations.derivatives(k, x, slip, inputs, friction_override=friction_override, out=out): the
- * branches of a given friction_override (worm friction force per chain [N], table torque [N.m]),
- * on drive_kernel.c's element functions.  out (zeroed by the caller) may be NULL. */
-static void derivatives_friction_override(const drive_constants *k, const double *x, const double *slip,
-                                          const double *inputs, const double *friction_override, double *dx,
-                                          drive_forces *out, setup_error *err)
-{
-    const double TA = inputs[0], TB = inputs[1], TL = inputs[2];
-    const double th2 = x[0], w2 = x[1];
-    const int size = chain_size(k);
-    int i, c;
-    double T_fric, Q2, Fp;
-    (void)slip;  /* the overridden friction elements do not read their slip positions */
-
-    for (i = 0; i < n_states(k); ++i)
-        dx[i] = 0.0;
-    dx[0] = w2;
-    /* table bearing friction */
-    T_fric = friction_override[2];
-    Q2 = TL - T_fric;
-    Fp = preload_force(k, x);
-    for (c = 0; c < k->n_chains; ++c) {
-        const int base = 2 + 2 * c * size;
-        const double Tm = c == 0 ? TA : TB;
-        double thp, wp, Qp;
-        int ip;
-        gear_mesh_result mesh;
-        if (k->rigid) {
-            thp = x[base];
-            wp = x[base + 1];
-            Qp = k->i_w * Tm - k->c_motor * float_pow2(k->i_w, err) * wp;
-            ip = base;
-        } else {
-            const double phi = x[base], wphi = x[base + 1], z = x[base + 2], wz = x[base + 3];
-            double Ff, Qphi, Qz;
-            worm_mesh_result worm;
-            thp = x[base + 4];
-            wp = x[base + 5];
-            worm_mesh(k, phi, wphi, z, wz, thp, wp, &worm);
-            /* worm friction along the thread */
-            Ff = friction_override[c];
-            Qphi = Tm - worm.Pw * k->a - Ff * k->rc - k->c_motor * wphi;
-            Qz = -worm.Pw + Ff * k->sl - k->k_ax * z - k->c_ax * wz + (c == 0 ? Fp : -Fp);
-            Qp = worm.Pw * k->r_wh - Ff * k->sl * k->r_wh;
-            dx[base] = wphi;
-            dx[base + 1] = Qphi / k->J_m;
-            dx[base + 2] = wz;
-            dx[base + 3] = Qz / k->m_w;
-            ip = base + 4;
-            if (out != NULL) {
-                out->worm_force[c] = worm.Pw;
-                out->worm_friction_force[c] = Ff;
-                out->worm_contact[c] = worm.state;
-                out->worm_deflection[c] = worm.dw;
-            }
-        }
-        /* gear mesh c (paper eqs. 1-3) */
-        if (gear_mesh(k, thp, wp, th2, w2, &mesh) != DRIVE_OK)
-            raise_error(err, DRIVE_SETUP_VALUE_ERROR, DOMAIN_ERROR_TEXT);  /* math.cos/sin(inf) */
-        Qp -= mesh.load_p;
-        Q2 -= mesh.load_2;
-        dx[ip] = wp;
-        dx[ip + 1] = Qp / k->I_p;
-        if (out != NULL) {
-            out->mesh_force[c] = mesh.P;
-            out->mesh_te[c] = mesh.delta;
-            out->mesh_contact[c] = mesh.state;
-            out->mesh_stiffness[c] = mesh.K;
-            out->mesh_phase[c] = mesh.psi;
-            out->mesh_elastic_deflection[c] = mesh.f;
-        }
-    }
-    dx[1] = Q2 / k->I_t;
-    if (out != NULL) {
-        out->preload_force = Fp;
-        out->table_friction_torque = T_fric;
-    }
-}
-
 /* --- assembly.py ------------------------------------------------------------------------------ */
-
-/* Preload forces below this [N] start the drive undeformed instead of solving the assembly. */
-#define MIN_ASSEMBLY_FORCE 1e-6
 
 static const double NO_INPUTS[3] = {0.0, 0.0, 0.0};
 static const double NO_SLIP[3] = {0.0, 0.0, 0.0};
@@ -1570,17 +941,17 @@ static int needs_assembly(const drive_constants *k)
 }
 
 /* ste(k, mesh_phase(k, theta_p, theta_2)) if k.ste_harmonics else (0.0, 0.0): eps */
-static double ste_at(const drive_constants *k, double theta_p, double theta_2, setup_error *err)
+static double ste_at(const drive_constants *k, double theta_p, double theta_2, int *err)
 {
     double eps = 0.0, deps = 0.0;
     if (k->n_ste > 0 && ste(k, mesh_phase(k, theta_p, theta_2), &eps, &deps) != DRIVE_OK)
-        raise_error(err, DRIVE_SETUP_VALUE_ERROR, DOMAIN_ERROR_TEXT);
+        set_error(err, TWIN_DOMAIN_ERROR);
     return eps;
 }
 
 /* The assembly state when the preload cannot close the gaps of the force path; x[n_states], slip[3].
  * Where the two gaps do not overlap (lo > hi) the wheel starts midway between the two contact limits. */
-static void assemble_open(const drive_constants *k, double *x, double *slip, setup_error *err)
+static void assemble_open(const drive_constants *k, double *x, double *slip, int *err)
 {
     const double zc = fdiv(k->F0, k->k_ax + 2.0 * k->k_p, err);
     int i, c, it;
@@ -1627,27 +998,27 @@ static void state_of(const drive_constants *k, const double *q, const int *unkno
 
 /* residual(yv): the generalised forces m_j dv_j/dt with the friction forces yv[5], yv[6] */
 static void residual(const drive_constants *k, const double *q, const int *unknown_q, const double *yv,
-                     double *r, setup_error *err)
+                     double *r, int *err)
 {
     double xx[DRIVE_MAX_STATES], d[DRIVE_MAX_STATES];
     const double friction_override[3] = {yv[5], yv[6], 0.0};
     int j;
     state_of(k, q, unknown_q, yv, xx);
-    derivatives_friction_override(k, xx, NO_SLIP, NO_INPUTS, friction_override, d, NULL, err);
+    set_error(err, derivatives(k, xx, NO_SLIP, NO_INPUTS, friction_override, d, NULL));
     for (j = 0; j < n_coords(k); ++j)
         r[j] = k->masses[j] * d[2 * j + 1];
 }
 
 /* State and slip positions of the preloaded assembly equilibrium (mode 1, compliant worms):
  * x[n_states], slip[3]. */
-static void assemble(const drive_constants *k, double *x_out, double *slip_out, setup_error *err)
+static void assemble(const drive_constants *k, double *x_out, double *slip_out, int *err)
 {
     const int unknown_q[5] = {chain_z(k, 0), chain_pinion(k, 0), TABLE, chain_pinion(k, 1), chain_z(k, 1)};
     double d_g, d_w, q[N_MAX], y[7], dz, steps[7], xx[DRIVE_MAX_STATES], dxx[DRIVE_MAX_STATES];
     double r0[N_MAX], rj[N_MAX], yj[7], jac[N_MAX][N_MAX], minus_r0[N_MAX], dy[N_MAX];
     double friction_override[3];
     drive_forces out;
-    setup_error trial = {DRIVE_SETUP_OK, NULL};  /* the `try:` block */
+    int trial = 0;  /* the exception of the `try:` block */
     int i, j, c, it, preloaded = 0;
 
     d_g = fdiv(k->F0 * k->r_wh, k->r1 * k->k_m, err);
@@ -1679,14 +1050,14 @@ static void assemble(const drive_constants *k, double *x_out, double *slip_out, 
     steps[3] = fdiv(dz, k->r1, err);
     steps[4] = dz;
     steps[5] = steps[6] = 1e-6 * k->F0;
-    if (err->status != DRIVE_SETUP_OK)
+    if (*err != 0)
         return;
 
     memset(&out, 0, sizeof out);
-    for (it = 0; it < 20 && trial.status == DRIVE_SETUP_OK; ++it) {
+    for (it = 0; it < 20 && trial == 0; ++it) {
         int converged = 1;
         residual(k, q, unknown_q, y, r0, &trial);
-        for (j = 0; j < 7 && trial.status == DRIVE_SETUP_OK; ++j) {
+        for (j = 0; j < 7 && trial == 0; ++j) {
             for (i = 0; i < 7; ++i)
                 yj[i] = y[i];
             yj[j] += steps[j];
@@ -1696,10 +1067,10 @@ static void assemble(const drive_constants *k, double *x_out, double *slip_out, 
         }
         for (i = 0; i < 7; ++i)
             minus_r0[i] = -r0[i];
-        if (trial.status != DRIVE_SETUP_OK)
+        if (trial != 0)
             break;
         solve(7, (const double (*)[N_MAX])jac, minus_r0, dy, &trial);
-        if (trial.status != DRIVE_SETUP_OK)
+        if (trial != 0)
             break;
         for (i = 0; i < 7; ++i)
             y[i] = y[i] + dy[i];
@@ -1708,18 +1079,18 @@ static void assemble(const drive_constants *k, double *x_out, double *slip_out, 
         if (converged)
             break;
     }
-    if (trial.status == DRIVE_SETUP_OK) {
+    if (trial == 0) {
         state_of(k, q, unknown_q, y, xx);
         friction_override[0] = y[5];
         friction_override[1] = y[6];
         friction_override[2] = 0.0;
-        derivatives_friction_override(k, xx, NO_SLIP, NO_INPUTS, friction_override, dxx, &out, &trial);
+        set_error(&trial, derivatives(k, xx, NO_SLIP, NO_INPUTS, friction_override, dxx, &out));
         preloaded = out.mesh_contact[0] == 1 && out.mesh_contact[1] == -1;
     }
-    if (trial.status == DRIVE_SETUP_VALUE_ERROR) {
+    if (value_error(trial)) {
         preloaded = 0;  /* except ValueError: */
-    } else if (trial.status != DRIVE_SETUP_OK) {
-        raise_error(err, trial.status, trial.text);  /* any other exception propagates */
+    } else if (trial != 0) {
+        set_error(err, trial);  /* any other exception propagates */
         return;
     }
     if (!preloaded) {
@@ -1747,112 +1118,121 @@ static void assemble(const drive_constants *k, double *x_out, double *slip_out, 
 
 /* --- model.py: DriveModel.__init__ ------------------------------------------------------------ */
 
-/* The exception as the status and str(exc) in (message, n). */
-static int report(const setup_error *err, char *message, size_t n)
+/* The exception `err` as its drive_setup_status, and str(exc) in (message, n). */
+static int report(int err, char *message, size_t n)
 {
+    static const struct {
+        int code, status;
+        const char *text;
+    } exceptions[] = {
+        {ZERO_DIVISION, DRIVE_SETUP_ZERO_DIVISION_ERROR, "float division by zero"},
+        {CEIL_INFINITY, DRIVE_SETUP_OVERFLOW_ERROR, "cannot convert float infinity to integer"},
+        {CEIL_NAN, DRIVE_SETUP_VALUE_ERROR, "cannot convert float NaN to integer"},
+        {SINGULAR, DRIVE_SETUP_VALUE_ERROR, "singular linear system"},
+        {TWIN_DOMAIN_ERROR, DRIVE_SETUP_VALUE_ERROR, "math domain error"},
+    };
     text msg;
+    size_t i;
     text_init(&msg, message, n);
-    if (err->text == POW_OVERFLOW_TEXT) {
+    if (err == 0)
+        return DRIVE_SETUP_OK;
+    if (err == TWIN_OVERFLOW) {  /* OverflowError(errno, strerror(errno)) of float ** */
         put(&msg, "(");
         put_int(&msg, ERANGE);
-        put(&msg, ", ");
-        put_string_repr(&msg, strerror(ERANGE));
-        put(&msg, ")");
-    } else if (err->status != DRIVE_SETUP_OK) {
-        put(&msg, err->text);
+        put(&msg, ", '");
+        put(&msg, strerror(ERANGE));
+        put(&msg, "')");
+        return DRIVE_SETUP_OVERFLOW_ERROR;
     }
-    return err->status;
+    for (i = 0; exceptions[i].code != err && i + 1 < sizeof exceptions / sizeof exceptions[0]; ++i)
+        ;
+    put(&msg, exceptions[i].text);  /* the last entry if none matches */
+    return exceptions[i].status;
 }
 
 int drive_setup(const drive_parameters_values *p, drive_constants *k, double *x, double *slip, double *h,
                 double *omega_max, double *energy_reference, char *message, size_t n)
 {
-    setup_error err = {DRIVE_SETUP_OK, NULL};
+    int err = 0;
     double omega[N_MAX], h_user, limit, e;
     int status, i;
 
     if ((status = drive_setup_validate(p, message, n)) != DRIVE_SETUP_OK)
         return status;
-    if ((status = numbers_only(p, message, n)) != DRIVE_SETUP_OK)
-        return status;
     /* self.preset_values = PRESETS[p["preset"]](p) is computed again, identically, by drive_constants */
     drive_constants_of(p, k, &err);
-    if (err.status != DRIVE_SETUP_OK)
-        return report(&err, message, n);
+    if (err != 0)
+        return report(err, message, n);
     for (i = 0; i < DRIVE_MAX_STATES; ++i)
         x[i] = 0.0;
     for (i = 0; i < DRIVE_MAX_SLIPS; ++i)
         slip[i] = 0.0;  /* table, worm A, worm B slip positions */
     natural_frequencies(k, omega, &err);
-    if (err.status != DRIVE_SETUP_OK)
-        return report(&err, message, n);
+    if (err != 0)
+        return report(err, message, n);
     *omega_max = omega[n_coords(k) - 1];
     if (!(isfinite(*omega_max) && *omega_max > 0.0)) {  /* integrator.check_modes */
         text msg;
         text_init(&msg, message, n);
         put(&msg, "the highest natural frequency omega_max = ");
-        put_float_repr(&msg, *omega_max);
+        put_number(&msg, *omega_max);
         put(&msg, " rad/s of these parameters is not finite and positive; check the stiffnesses and inertias");
         return DRIVE_SETUP_VALUE_ERROR;
     }
     h_user = num(&p->solver_internalStep);
     limit = stable_step_limit(*omega_max, &err);
-    if (err.status != DRIVE_SETUP_OK)
-        return report(&err, message, n);
+    if (err != 0)
+        return report(err, message, n);
     if (h_user > limit) {
         text msg;
         text_init(&msg, message, n);
         put(&msg, "parameter solver.internalStep = ");
-        put_value_repr(&msg, &p->solver_internalStep);
+        put_value_text(&msg, &p->solver_internalStep);
         put(&msg, " s exceeds RK4's stability limit 2 sqrt(2) / omega_max = ");
-        put_format_g(&msg, limit, 4);
+        put_number(&msg, limit);
         put(&msg, " s of this drive's stiffest mode (omega_max = ");
-        put_format_g(&msg, *omega_max, 6);
+        put_number(&msg, *omega_max);
         put(&msg, " rad/s); allowed: (0, ");
-        put_format_g(&msg, limit, 4);
+        put_number(&msg, limit);
         put(&msg, "] s, or 0 for the automatic rule");
         return DRIVE_SETUP_VALUE_ERROR;
     }
     *h = h_user > 0.0 ? h_user : automatic_step(*omega_max, &err);
-    if (err.status != DRIVE_SETUP_OK)
-        return report(&err, message, n);
+    if (err != 0)
+        return report(err, message, n);
     if (!(1.0 / *h <= MAX_STEP_RATE)) {  /* integrator.check_step_rate */
         text msg;
         text_init(&msg, message, n);
         put(&msg, "the internal step ");
-        put_float_repr(&msg, *h);
+        put_number(&msg, *h);
         put(&msg, " s needs ");
-        put_float_repr(&msg, 1.0 / *h);
+        put_number(&msg, 1.0 / *h);
         put(&msg, " internal steps per simulated second, more than MAX_STEP_RATE = ");
-        put_float_repr(&msg, MAX_STEP_RATE);
+        put_number(&msg, MAX_STEP_RATE);
         put(&msg, " (omega_max = ");
-        put_float_repr(&msg, *omega_max);
+        put_number(&msg, *omega_max);
         put(&msg, " rad/s); lower the stiffest mode (stiffnesses, inertias) or raise solver.internalStep");
         return DRIVE_SETUP_VALUE_ERROR;
     }
     if (needs_assembly(k)) {
         assemble(k, x, slip, &err);
-        if (err.status != DRIVE_SETUP_OK)
-            return report(&err, message, n);
+        if (err != 0)
+            return report(err, message, n);
     }
     /* energy() of the start state: the reference of the system.energy output */
-    status = energy(k, x, slip, &e);
-    if (status == DRIVE_DOMAIN_ERROR)
-        raise_error(&err, DRIVE_SETUP_VALUE_ERROR, DOMAIN_ERROR_TEXT);
-    else if (status == DRIVE_OVERFLOW)
-        raise_error(&err, DRIVE_SETUP_OVERFLOW_ERROR, POW_OVERFLOW_TEXT);
-    if (err.status != DRIVE_SETUP_OK)
-        return report(&err, message, n);
+    set_error(&err, energy(k, x, slip, &e));  /* DRIVE_DOMAIN_ERROR or DRIVE_OVERFLOW: twin_math.h's codes */
+    if (err != 0)
+        return report(err, message, n);
     *energy_reference = e;
     if (!isfinite(e)) {  /* integrator.check_start_energy */
         text msg;
         text_init(&msg, message, n);
         put(&msg, "the energy of the start state ");
-        put_float_repr(&msg, e);
+        put_number(&msg, e);
         put(&msg, " J is not finite; check the stiffnesses, inertias and the preload");
         return DRIVE_SETUP_VALUE_ERROR;
     }
-    return report(&err, message, n);  /* "" */
+    return report(err, message, n);  /* "" */
 }
 
 /* --- signals.py: calculated_values ---------------------------------------------------------------- */
@@ -1860,13 +1240,13 @@ int drive_setup(const drive_parameters_values *p, drive_constants *k, double *x,
 int drive_setup_calculated(const drive_constants *k, double h, double omega_max, double *values, char *message,
                            size_t n)
 {
-    setup_error err = {DRIVE_SETUP_OK, NULL};
+    int err = 0;
     double eta_f, eta_b;
     int locking;
     worm_efficiencies(k->lam, k->mu, k->alpha_n, &eta_f, &eta_b, &err);
     locking = self_locking(k->lam, k->mu_s, k->alpha_n, &err);
-    if (err.status != DRIVE_SETUP_OK)
-        return report(&err, message, n);
+    if (err != 0)
+        return report(err, message, n);
     values[DRIVE_CALC_GEAR_PINION_RADIUS] = k->r1;
     values[DRIVE_CALC_GEAR_WHEEL_RADIUS] = k->r2;
     values[DRIVE_CALC_MESH_MEAN_STIFFNESS] = k->k_m;
@@ -1880,7 +1260,7 @@ int drive_setup_calculated(const drive_constants *k, double h, double omega_max,
     values[DRIVE_CALC_DRIVE_TOTAL_RATIO] = k->i_w * k->rho;  /* DriveModel.total_ratio */
     values[DRIVE_CALC_SOLVER_STEP] = h;
     values[DRIVE_CALC_SOLVER_OMEGA_MAX] = omega_max;
-    return report(&err, message, n);
+    return report(err, message, n);
 }
 
 /* --- build checks ------------------------------------------------------------------------------------ */

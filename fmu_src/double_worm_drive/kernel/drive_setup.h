@@ -7,8 +7,9 @@
  * (DriveModel.__init__) and signals.py (calculated_values) of the package
  * double_worm_drive line for line and must change with them.  It is what
  * a Python-free native FMU does at initialization; the stepping itself is
- * drive_kernel.c.  Results are bit for bit those of the Python functions
- * and the error messages are Python's, character for character
+ * drive_kernel.c.  Results are bit for bit those of the Python functions,
+ * and the error messages are the ones Python builds from the parameter
+ * table (parameters.value_text, ParamSpec.rejection), byte for byte
  * (tests/double_worm_drive/test_claim_setup_equality.py).
  *
  * drive_setup_values.h (drive_value, drive_parameters_values, the
@@ -45,12 +46,10 @@ enum drive_setup_status {
     DRIVE_SETUP_OK = 0,
     DRIVE_SETUP_VALUE_ERROR = 1,          /* ValueError: invalid or unknown parameter, RK4 stability limit,
                                              math domain error, math.ceil(nan) */
-    DRIVE_SETUP_TYPE_ERROR = 2,           /* TypeError: a cross-parameter rule compares a string with a number */
     DRIVE_SETUP_OVERFLOW_ERROR = 3,       /* OverflowError: float ** 2 out of range, math.ceil(inf) */
     DRIVE_SETUP_ZERO_DIVISION_ERROR = 4,  /* ZeroDivisionError: float division by zero */
     DRIVE_SETUP_UNSUPPORTED = 5           /* no Python counterpart (limits of this C code): a string longer
-                                             than DRIVE_SETUP_STRING_MAX - 1 bytes, a numeric parameter holding
-                                             a string, a bad index (see drive_setup.c) */
+                                             than DRIVE_SETUP_STRING_MAX - 1 bytes, a bad index */
 };
 
 /* --- parameter values (parameters.py) ------------------------------------------ */
@@ -62,10 +61,9 @@ DRIVE_API int drive_setup_defaults(drive_parameters_values *p);
 DRIVE_API int drive_setup_parameter_index(const char *name);
 
 /* Store one value by FMI name, as `full[name] = value` in parameters.validate: no check here (that is
- * drive_setup_validate), except that an unknown name returns DRIVE_SETUP_VALUE_ERROR with Python's
+ * drive_setup_validate), except that an unknown name returns DRIVE_SETUP_VALUE_ERROR with
  * "unknown parameter 'name'" and a string of DRIVE_SETUP_STRING_MAX bytes or more
- * DRIVE_SETUP_UNSUPPORTED; *p is then unchanged.  The value keeps its type (a double for an Integer
- * parameter prints as 24.0, as a Python float would).  Boolean: 0 is False, anything else True. */
+ * DRIVE_SETUP_UNSUPPORTED; *p is then unchanged.  The value keeps its type (its Python type).  Boolean: 0 is False, anything else True. */
 DRIVE_API int drive_setup_set_real(drive_parameters_values *p, const char *name, double value,
                                    char *message, size_t n);
 DRIVE_API int drive_setup_set_integer(drive_parameters_values *p, const char *name, int value,
@@ -86,7 +84,7 @@ DRIVE_API int drive_setup_set_string_index(drive_parameters_values *p, int index
                                            char *message, size_t n);
 
 /* parameters.validate: every ParamSpec.check in table order, then the cross-parameter rules.
- * 0, or DRIVE_SETUP_VALUE_ERROR / DRIVE_SETUP_TYPE_ERROR with Python's message. */
+ * 0, or DRIVE_SETUP_VALUE_ERROR with Python's message. */
 DRIVE_API int drive_setup_validate(const drive_parameters_values *p, char *message, size_t n);
 
 /* --- DriveModel.__init__ (model.py) --------------------------------------------- */
@@ -117,11 +115,11 @@ DRIVE_API int drive_setup_n_slips(const drive_constants *k);
 DRIVE_API int drive_setup_calculated(const drive_constants *k, double h, double omega_max, double *values,
                                      char *message, size_t n);
 
-/* --- Python's repr ----------------------------------------------------------------- */
+/* --- messages ------------------------------------------------------------------ */
 
-/* repr(x) of a Python float (shortest round-trip digits; 'inf', '-inf', 'nan'), NUL terminated into
- * out[n]; 32 bytes always suffice.  Returns the length of the full text. */
-DRIVE_API size_t drive_setup_float_repr(double x, char *out, size_t n);
+/* parameters.value_text(x) of a number: "%.17g", and "nan", "inf", "-inf", NUL terminated into out[n];
+ * 32 bytes always suffice.  Returns the length of the full text. */
+DRIVE_API size_t drive_setup_number_text(double x, char *out, size_t n);
 
 /* Build checks for a loader: the tables this library was compiled with. */
 DRIVE_API const char *drive_setup_values_signature(void);

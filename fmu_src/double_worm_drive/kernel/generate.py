@@ -28,14 +28,15 @@ import re
 import sys
 from pathlib import Path
 
-from .. import constants, integrator, parameters, signals
+from .. import assembly, constants, integrator, layout, parameters, signals
 from .interface import (DIAGNOSTICS, MAX_COORDS, MAX_SLIPS, MAX_STATES, STE_MAX, TUPLE_FIELDS as _TUPLE_FIELDS,
                         constants_fields, constants_signature)
 
 __all__ = ["STE_MAX", "MAX_COORDS", "MAX_STATES", "MAX_SLIPS", "DIAGNOSTICS", "constants_fields",
            "constants_signature", "macro_name", "constants_header", "parameters_header", "write_headers"]
 
-_SOURCES = ("{constants.py (DriveConstants), layout.py, integrator.py (DIVERGENCE_BOUND, PASSIVITY_*, MAX_*),\n"
+_SOURCES = ("{constants.py (DriveConstants), layout.py (StateLayout), integrator.py (DIVERGENCE_BOUND,\n"
+            "   PASSIVITY_*, MAX_*, STEP_RULE_*, RK4_STABILITY_LIMIT), assembly.py (MIN_ASSEMBLY_FORCE),\n"
             "   signals.py (OUTPUTS), parameters.py (PARAMETERS)}")
 
 
@@ -111,6 +112,13 @@ def constants_header() -> str:
         f"#define MAX_SUBSTEPS {int(integrator.MAX_SUBSTEPS)}L",
         "/* integrator.MAX_STEP_RATE [1/s]: most internal steps per simulated second of a parameter set */",
         f"#define MAX_STEP_RATE {_c_double(integrator.MAX_STEP_RATE)}",
+        "/* integrator.STEP_RULE_FACTOR and STEP_RULE_BASE [s]: the automatic step rule */",
+        f"#define STEP_RULE_FACTOR {_c_double(integrator.STEP_RULE_FACTOR)}",
+        f"#define STEP_RULE_BASE {_c_double(integrator.STEP_RULE_BASE)}",
+        "/* integrator.RK4_STABILITY_LIMIT = 2 sqrt(2): RK4's bound on h omega_max */",
+        f"#define RK4_STABILITY_LIMIT {_c_double(integrator.RK4_STABILITY_LIMIT)}",
+        "/* assembly.MIN_ASSEMBLY_FORCE [N]: smaller preloads start the drive undeformed */",
+        f"#define MIN_ASSEMBLY_FORCE {_c_double(assembly.MIN_ASSEMBLY_FORCE)}",
         "",
         "/* The array outputs() fills: signals.OUTPUTS in their order, then the",
         "   diagnostics equations.outputs also returns (kernel/generate.py DIAGNOSTICS). */",
@@ -129,8 +137,52 @@ def constants_header() -> str:
         decl = f"    {ctype} {name}" + (f"[{n}]" if n else "") + ";"
         note = comments.get(name, "")
         lines.append(f"{decl:<36}/* {_c_comment(note)} */" if note else decl)
-    lines += ["} drive_constants;", "", "#endif /* DRIVE_CONSTANTS_H */", ""]
+    lines += ["} drive_constants;", ""] + layout_functions() + ["", "#endif /* DRIVE_CONSTANTS_H */", ""]
     return "\n".join(lines)
+
+
+def _require(ok: bool) -> None:
+    if not ok:
+        raise ValueError("layout.py changed: the layout formulas of kernel/generate.py no longer express it")
+
+
+def layout_functions() -> list[str]:
+    """``layout.StateLayout`` as C functions of the constants (``n_chains``, ``rigid``).
+
+    The numbers come from ``layout.py``; the formulas are checked against it
+    for every structure, so a layout they cannot express stops the build.
+    """
+    sizes = {rigid: layout.StateLayout(1, rigid).chain_size for rigid in (True, False)}
+    first = layout.StateLayout(1, False).chain(0).phi  # coordinates before chain A
+    compliant = layout.StateLayout(1, False).chain(0)
+    offsets = {"phi": compliant.phi - first, "z": compliant.z - first, "pinion": compliant.pinion - first}
+    rigid_pinion = layout.StateLayout(1, True).chain(0).pinion - first
+    per_coordinate = layout.position(1)
+    for n_chains in (1, 2):
+        for rigid in (True, False):
+            lay = layout.StateLayout(n_chains, rigid)
+            _require(lay.n_coords == first + n_chains * sizes[rigid] and lay.n_states == per_coordinate * lay.n_coords)
+            for c, chain in enumerate(lay.chains):
+                base = first + c * sizes[rigid]
+                _require(chain.pinion == base + (rigid_pinion if rigid else offsets["pinion"]))
+                _require(rigid or (chain.phi, chain.z) == (base + offsets["phi"], base + offsets["z"]))
+    _require(all(layout.position(i) == per_coordinate * i for i in range(8)))
+
+    def fn(signature, body):
+        return [f"static inline int {signature}", "{", f"    return {body};", "}", ""]
+
+    return (["/* layout.py: the state layout, x = [q0, v0, q1, v1, ...]. */",
+             f"#define TABLE {layout.TABLE}", ""]
+            + fn("chain_size(const drive_constants *k)", f"k->rigid ? {sizes[True]} : {sizes[False]}")
+            + fn("n_coords(const drive_constants *k)", f"{first} + k->n_chains * chain_size(k)")
+            + fn("n_states(const drive_constants *k)", f"{per_coordinate} * n_coords(k)")
+            + ["/* StateLayout.chain(c).phi, .z and .pinion (phi and z only for compliant worms) */"]
+            + fn("chain_phi(const drive_constants *k, int c)", f"{first} + c * chain_size(k) + {offsets['phi']}")
+            + fn("chain_z(const drive_constants *k, int c)", f"{first} + c * chain_size(k) + {offsets['z']}")
+            + fn("chain_pinion(const drive_constants *k, int c)",
+                 f"{first} + c * chain_size(k) + (k->rigid ? {rigid_pinion} : {offsets['pinion']})")
+            + ["/* layout.position: the state index of a coordinate's value */"]
+            + fn("position(int coordinate)", f"{per_coordinate} * coordinate")[:-1])
 
 
 def parameters_header() -> str:
@@ -146,6 +198,7 @@ def parameters_header() -> str:
              "    double low, high;",
              "    int low_open, high_open;     /* exclusive bounds */",
              "    const char *unit;",
+             "    const char *range_text;      /* ParamSpec.range_text(): the allowed range in messages */",
              "    const char *choices;         /* allowed values separated by '|', or NULL */",
              "    const char *description;",
              "} drive_parameter;", "",
@@ -163,7 +216,7 @@ def parameters_header() -> str:
             f"    {{{_c_string(s.name)}, {_c_string(s.kind)}, {default}, {default_string},\n"
             f"     {int(s.low is not None)}, {int(s.high is not None)}, "
             f"{_c_double(s.low or 0.0)}, {_c_double(s.high or 0.0)}, {int(s.low_open)}, {int(s.high_open)},\n"
-            f"     {_c_string(s.unit)}, {choices},\n"
+            f"     {_c_string(s.unit)}, {_c_string(s.range_text())}, {choices},\n"
             f"     {_c_string(s.description)}}},")
     lines += ["};", "", "#endif /* DRIVE_PARAMETERS_H */", ""]
     return "\n".join(lines)

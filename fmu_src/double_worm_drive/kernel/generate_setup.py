@@ -8,15 +8,15 @@ hand; this module writes ``drive_setup_values.h`` with
 
 * ``drive_value``: one parameter value with its Python type (Real/float,
   Integer/int, Boolean/bool, String/str), so that validation can print
-  ``repr(value)`` exactly as :meth:`ParamSpec.check <double_worm_drive.parameters.ParamSpec.check>`;
+  :func:`~double_worm_drive.parameters.value_text` of it as
+  :meth:`ParamSpec.check <double_worm_drive.parameters.ParamSpec.check>` does;
 * ``drive_parameters_values``: one ``drive_value`` member per parameter of
   :data:`~double_worm_drive.parameters.PARAMETERS`, in the table's order, named
   by :attr:`ParamSpec.attr <double_worm_drive.parameters.ParamSpec.attr>`
   (``gear.pinionTeeth`` -> ``gear_pinionTeeth``);
 * ``drive_parameter_rules``: what ``drive_parameters.h`` (kernel/generate.py)
-  leaves out of each ``ParamSpec``: the Python type of the default, whether a
-  bound is an int (``repr`` prints ``6``, not ``6.0``), the choices with their
-  types, and the member's offset;
+  leaves out of each ``ParamSpec``: the Python type of the default, the
+  choices with their types, and the member's offset;
 * the index of every numeric calculated value of
   :data:`~double_worm_drive.signals.CALCULATED` (``DRIVE_CALC_*``).
 
@@ -37,8 +37,8 @@ from .generate import _c_comment, _c_string, _unique_macros
 
 #: Bytes of a string value, NUL included (the native FMU plumbing's FS_STRING_MAX).
 STRING_MAX = 256
-#: Message buffer size that no message of drive_setup.c exceeds (two string reprs of
-#: STRING_MAX - 1 bytes, every byte escaped as \xNN, plus the text around them).
+#: Message buffer size that no message of drive_setup.c exceeds (a string value of
+#: STRING_MAX - 1 bytes, the table's name, unit and range, and the text around them).
 MESSAGE_MAX = 4096
 
 #: drive_value.type of each Python type (bool before int: bool is an int subclass).
@@ -87,14 +87,6 @@ def values_signature() -> str:
     return f"string_max {STRING_MAX} parameters {params} calculated {calc}"
 
 
-def _bound_is_integer(bound) -> int:
-    if bound is None:
-        return 0
-    if isinstance(bound, bool) or not isinstance(bound, (int, float)):
-        raise TypeError(f"bound {bound!r} must be an int or a float")
-    return int(isinstance(bound, int))
-
-
 def _rule(spec: parameters.ParamSpec, max_choices: int) -> str:
     if spec.choices:
         types = {value_type(c) for c in spec.choices}
@@ -117,8 +109,7 @@ def _rule(spec: parameters.ParamSpec, max_choices: int) -> str:
         raise TypeError(f"{spec.name}: the default of a String parameter must be a str")
     if isinstance(spec.default, str) and len(spec.default.encode("utf-8")) >= STRING_MAX:
         raise ValueError(f"{spec.name}: a string default must be shorter than {STRING_MAX} bytes")
-    return (f"    {{{value_type(spec.default)}, {_bound_is_integer(spec.low)}, {_bound_is_integer(spec.high)}, "
-            f"{len(spec.choices)}, {choice_type},\n"
+    return (f"    {{{value_type(spec.default)}, {len(spec.choices)}, {choice_type},\n"
             f"     {{{', '.join(ints)}}}, {{{', '.join(strings)}}},\n"
             f"     offsetof(drive_parameters_values, {spec.attr})}},  /* {_c_comment(spec.name)} */")
 
@@ -171,8 +162,6 @@ def setup_values_header() -> str:
               "/* What drive_parameters[i] (drive_parameters.h) leaves out of ParamSpec i. */",
               "typedef struct drive_parameter_rule {",
               "    int default_type;        /* drive_value_type of the Python default */",
-              "    int low_integer;         /* the low bound is a Python int (repr without .0) */",
-              "    int high_integer;        /* the high bound is a Python int */",
               "    int n_choices;           /* 0: no choices */",
               "    int choice_type;         /* DRIVE_VALUE_INTEGER or DRIVE_VALUE_STRING (with choices) */",
               "    int choice_integer[DRIVE_SETUP_MAX_CHOICES];",

@@ -27,9 +27,7 @@
 #include "drive_setup.h"
 #include "double_worm_drive_variables.h"
 
-/* integrator.RK4_STABILITY_LIMIT = 2.0 * math.sqrt(2.0) */
-#define RK4_STABILITY_LIMIT (2.0 * sqrt(2.0))
-#define REPR_CHARS 32
+#define NUMBER_CHARS 32
 /* "invalid parameters: " and a message of drive_setup.c (fs_log shortens it to FS_MESSAGE_MAX). */
 #define MESSAGE_CHARS (DRIVE_SETUP_MESSAGE_MAX + 32)
 
@@ -41,9 +39,9 @@ typedef struct {
     double h, omega_max, energy_reference;
 } dwd_data;
 
-/* repr() of a Python float. */
-static const char *py_repr(char out[REPR_CHARS], double x) {
-    drive_setup_float_repr(x, out, REPR_CHARS);
+/* parameters.value_text of a float: the format of every number in the model's messages. */
+static const char *number_text(char out[NUMBER_CHARS], double x) {
+    drive_setup_number_text(x, out, NUMBER_CHARS);
     return out;
 }
 
@@ -208,45 +206,45 @@ static fmi2Status step(fs_instance *fi, fmi2Real t, fmi2Real step_size) {
     dwd_data *m = (dwd_data *)fi->data;
     const dwd_values *v = &m->values;
     const double inputs[3] = {v->motorA_torque, v->motorB_torque, v->table_loadTorque};
-    char a[REPR_CHARS], b[REPR_CHARS], c[REPR_CHARS];
+    char a[NUMBER_CHARS], b[NUMBER_CHARS], c[NUMBER_CHARS];
     double hh;
     long n;
     int i, status;
     if (m->ready != 1 || !drive_constants_valid(&m->k)) { /* only a forged FMU state gets here */
-        fs_log(fi, fmi2Error, "doStep at t = %s s refused: the model's data are not a set-up drive", py_repr(a, t));
+        fs_log(fi, fmi2Error, "doStep at t = %s s refused: the model's data are not a set-up drive", number_text(a, t));
         return fmi2Error;
     }
     for (i = 0; i < 3; i++)
         if (!isfinite(inputs[i])) {
-            fs_log(fi, fmi2Error, "doStep at t = %s s, step %s s: input %s = %s is not finite", py_repr(a, t),
-                   py_repr(b, step_size), names[i], py_repr(c, inputs[i]));
+            fs_log(fi, fmi2Error, "doStep at t = %s s, step %s s: input %s = %s is not finite", number_text(a, t),
+                   number_text(b, step_size), names[i], number_text(c, inputs[i]));
             return fmi2Error;
         }
     if (!(step_size > 0.0 && isfinite(step_size))) {
         fs_log(fi, fmi2Error, "doStep at t = %s s, step %s s: communication step size %s must be positive and finite",
-               py_repr(a, t), py_repr(b, step_size), py_repr(c, step_size));
+               number_text(a, t), number_text(b, step_size), number_text(c, step_size));
         return fmi2Error;
     }
     if (substeps(m->h, step_size, &n, &hh) != 0) {
-        char d[REPR_CHARS], e[REPR_CHARS];
+        char d[NUMBER_CHARS], e[NUMBER_CHARS];
         /* integrator.too_many_substeps_message, word for word */
         fs_log(fi, fmi2Error, "doStep at t = %s s, step %s s: communication step size %s s needs more than "
                "MAX_SUBSTEPS = %ld internal steps of %s s, the most one step may take; split it into steps of at "
-               "most %s s", py_repr(a, t), py_repr(b, step_size), py_repr(c, step_size), MAX_SUBSTEPS,
-               py_repr(d, m->h), py_repr(e, (double)MAX_SUBSTEPS * m->h));
+               "most %s s", number_text(a, t), number_text(b, step_size), number_text(c, step_size), MAX_SUBSTEPS,
+               number_text(d, m->h), number_text(e, (double)MAX_SUBSTEPS * m->h));
         return fmi2Error;
     }
     if ((status = drive_advance(&m->k, m->x, m->slip, inputs, hh, n)) != DRIVE_OK) {
         /* integrator.divergence_message, word for word */
         fs_log(fi, fmi2Error, "doStep at t = %s s, step %s s: state diverged within the step%s (internal step %.3e s; "
                "the stability limit of RK4 is about 2.8/omega_max = %.3e s); reduce solver.internalStep or set it "
-               "to 0 for the automatic rule", py_repr(a, t), py_repr(b, step_size),
+               "to 0 for the automatic rule", number_text(a, t), number_text(b, step_size),
                status == DRIVE_UNBALANCED ? ": the energy rose above its start value plus the work of the inputs" : "",
                hh, RK4_STABILITY_LIMIT / m->omega_max);
         return fmi2Error;
     }
     if ((status = write_outputs(m, inputs)) != DRIVE_OK) {
-        fs_log(fi, fmi2Error, "doStep at t = %s s, step %s s: %s", py_repr(a, t), py_repr(b, step_size),
+        fs_log(fi, fmi2Error, "doStep at t = %s s, step %s s: %s", number_text(a, t), number_text(b, step_size),
                math_error(status));
         return fmi2Error;
     }

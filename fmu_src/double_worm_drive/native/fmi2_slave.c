@@ -374,7 +374,7 @@ static uint32_t blob_crc(const unsigned char *blob, size_t size) {
     return crc32_update(crc, blob + FS_CRC_OFFSET + 4, size - FS_CRC_OFFSET - 4);
 }
 
-static unsigned char *put(unsigned char *p, const void *value, size_t n) {
+static unsigned char *put_bytes(unsigned char *p, const void *value, size_t n) {
     memcpy(p, value, n);
     return p + n;
 }
@@ -667,21 +667,21 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
     s = *found;
     payload = FS_STATE_CLOCK + fi->model->data_size;
     phase = (uint32_t)s->phase;
-    p = put(blob, FS_STATE_MAGIC, 8);
-    p = put(p, &version, 4);
-    p = put(p, &header, 4);
+    p = put_bytes(blob, FS_STATE_MAGIC, 8);
+    p = put_bytes(p, &version, 4);
+    p = put_bytes(p, &header, 4);
     name_field(field, fi->model->identifier);
-    p = put(p, field, FS_NAME_FIELD);
+    p = put_bytes(p, field, FS_NAME_FIELD);
     name_field(field, fi->model->guid);
-    p = put(p, field, FS_NAME_FIELD);
-    p = put(p, &payload, 8);
-    p = put(p, &crc, 4);
-    p = put(p, &phase, 4);
-    p = put(p, &s->time, 8);
-    p = put(p, &s->start_time, 8);
-    p = put(p, &s->stop_time, 8);
-    p = put(p, &s->stop_time_defined, 4);
-    put(p, s->data, fi->model->data_size);
+    p = put_bytes(p, field, FS_NAME_FIELD);
+    p = put_bytes(p, &payload, 8);
+    p = put_bytes(p, &crc, 4);
+    p = put_bytes(p, &phase, 4);
+    p = put_bytes(p, &s->time, 8);
+    p = put_bytes(p, &s->start_time, 8);
+    p = put_bytes(p, &s->stop_time, 8);
+    p = put_bytes(p, &s->stop_time_defined, 4);
+    put_bytes(p, s->data, fi->model->data_size);
     crc = blob_crc(blob, serialized_size(fi));
     memcpy(blob + FS_CRC_OFFSET, &crc, 4);
     return fmi2OK;

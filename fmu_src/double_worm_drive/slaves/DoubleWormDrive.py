@@ -47,7 +47,7 @@ from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from double_worm_drive.signals import CALCULATED, INPUTS, OUTPUTS, calculated_values
 from double_worm_drive.model import DivergenceError, DriveModel
-from double_worm_drive.parameters import PARAMETERS, defaults
+from double_worm_drive.parameters import PARAMETERS, defaults, value_text
 from double_worm_drive.slave_support import INSTANTIATED, TERMINATED, CallSequence, escape, open_state, seal_state
 
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
@@ -280,16 +280,16 @@ class DoubleWormDrive(Fmi2Slave):
     def do_step(self, current_time: float, step_size: float) -> bool:
         refusal = self._refused or self._calls.refusal("fmi2DoStep")
         if refusal is not None:
-            self.log(f"doStep at t = {current_time!r} s refused: {refusal}", Fmi2Status.error)
+            self.log(f"doStep at t = {value_text(current_time)} s refused: {refusal}", Fmi2Status.error)
             return False
         if self._fault is not None:
-            self.log(f"doStep at t = {current_time!r} s refused after an illegal call: {self._fault}",
+            self.log(f"doStep at t = {value_text(current_time)} s refused after an illegal call: {self._fault}",
                      Fmi2Status.error)
             self._fault = None
             return False
         model = self._ensure_model()
         if model is None:
-            self.log(f"doStep at t = {current_time!r} s refused: {self._error}", Fmi2Status.error)
+            self.log(f"doStep at t = {value_text(current_time)} s refused: {self._error}", Fmi2Status.error)
             return False
         try:
             inputs = self._inputs
@@ -297,10 +297,10 @@ class DoubleWormDrive(Fmi2Slave):
             model.advance(step_size)
             self._outputs = model.outputs()
         except (ValueError, DivergenceError) as exc:
-            self.log(f"doStep at t = {current_time!r} s, step {step_size!r} s: {exc}", Fmi2Status.error)
+            self.log(f"doStep at t = {value_text(current_time)} s, step {value_text(step_size)} s: {exc}", Fmi2Status.error)
             return False
         except Exception as exc:  # noqa: BLE001 - a bug must not crash the host either
-            self.log(f"doStep at t = {current_time!r} s: internal error {exc!r}", Fmi2Status.error)
+            self.log(f"doStep at t = {value_text(current_time)} s: internal error {exc!r}", Fmi2Status.error)
             return False
         return True
 

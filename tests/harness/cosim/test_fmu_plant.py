@@ -10,6 +10,7 @@ from fmpy.validation import validate_fmu
 from harness.cosim.master import Master, SimulationError
 from double_worm_drive.signals import OUTPUTS
 from double_worm_drive.model import DriveModel
+from double_worm_drive.parameters import value_text
 
 from tests.harness.cosim.test_claim_fmu_isolation import shipped_modules
 
@@ -117,7 +118,7 @@ def test_an_internal_step_beyond_the_stability_limit_is_refused_at_initializatio
             master.run(0.01, 1e-3, parameters={"solver.internalStep": 1e-3})
         assert info.value.step is None  # refused before any step
         text = " ".join(info.value.messages)
-        assert "solver.internalStep" in text and "stability limit" in text and f"{limit:.4g}" in text
+        assert "solver.internalStep" in text and "stability limit" in text and value_text(limit) in text
 
 
 @pytest.mark.parametrize("kernel", ["compiled", "python"])

@@ -123,6 +123,7 @@ def run_model(params: dict, segments) -> dict:
     """The same case on the pure-Python model, with the messages the pythonfmu slave would log."""
     from double_worm_drive.integrator import DivergenceError
     from double_worm_drive.model import DriveModel
+    from double_worm_drive.parameters import value_text
     from double_worm_drive.signals import calculated_values
 
     u, _ = _feed(segments)
@@ -143,7 +144,7 @@ def run_model(params: dict, segments) -> dict:
         try:
             model.advance(STEP)
         except DivergenceError as exc:
-            return {"status": f"step {k}", "errors": [f"doStep at t = {k * STEP!r} s, step {STEP!r} s: {exc}"],
+            return {"status": f"step {k}", "errors": [f"doStep at t = {value_text(k * STEP)} s, step {value_text(STEP)} s: {exc}"],
                     "outputs": np.array(rows[:k]).reshape(k, len(OUTPUT_NAMES)), "calculated": None}
         record()
     return {"status": "ok", "errors": [], "outputs": np.array(rows), "calculated": calculated_values(model)}
@@ -319,6 +320,7 @@ def _bits(values) -> bytes:
 def check_misuse(fmu: Path, host_memory: bool = True) -> None:
     """Every illegal call: fmi2Error, a message naming the cause, and the instance goes on."""
     from double_worm_drive.model import DriveModel
+    from double_worm_drive.parameters import value_text
     from double_worm_drive.signals import calculated_values
     from fmpy.fmi1 import FMICallException
     from fmpy.fmi2 import fmi2FMUstate
@@ -430,7 +432,7 @@ def check_misuse(fmu: Path, host_memory: bool = True) -> None:
     try:
         ref.advance(STEP)
     except Exception as exc:  # noqa: BLE001
-        diverged = f"doStep at t = {3 * STEP!r} s, step {STEP!r} s: {exc}"
+        diverged = f"doStep at t = {value_text(3 * STEP)} s, step {value_text(STEP)} s: {exc}"
     else:
         raise AssertionError("the model did not diverge")
     assert "state diverged within the step" in diverged
@@ -756,7 +758,7 @@ def test_native_plant_validates_and_declares_its_capabilities(native_fmu):
         assert md.guid.encode() in z.read("sources/double_worm_drive_variables.h")
     assert sources == {"fmi2_slave.c", "fmi2_slave.h", "double_worm_drive.c", "double_worm_drive_variables.h",
                        "drive_kernel.c", "drive_kernel.h", "drive_constants.h", "drive_setup.c", "drive_setup.h",
-                       "drive_setup_values.h", "drive_parameters.h"}  # no FMI headers: not ours to ship
+                       "drive_setup_values.h", "drive_parameters.h", "twin_math.h"}  # no FMI headers: not ours to ship
     assert md.buildConfigurations[0].sourceFileSets[0].sourceFiles == sorted(n for n in sources if n.endswith(".c"))
 
 

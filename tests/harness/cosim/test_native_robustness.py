@@ -115,11 +115,12 @@ def test_no_forged_double_of_the_blob_steps_ok_to_a_non_finite_output(driver):
 
 def test_a_communication_step_beyond_max_substeps_is_refused_with_the_python_message(driver):
     from double_worm_drive.integrator import too_many_substeps_message
+    from double_worm_drive.parameters import value_text
 
     driver.start({})
     model = _python_model()
     for step in (1e10, 1e300):
-        driver.refused(f"doStep at t = 0.0 s, step {step!r} s: {too_many_substeps_message(model.h, step)}",
+        driver.refused(f"doStep at t = {value_text(0.0)} s, step {value_text(step)} s: {too_many_substeps_message(model.h, step)}",
                        driver.slave.doStep, 0.0, step)
     driver.slave.doStep(0.0, 1e-3)  # the instance goes on
 
