@@ -109,8 +109,9 @@ def substeps(h: float, step: float) -> tuple[int, float]:
 
 def too_many_substeps_message(h: float, step: float) -> str:
     """Why a communication step ``step`` [s] is refused at internal step ``h`` [s] (the C FMU logs it word for word)."""
-    return (f"communication step size {value_text(step)} s needs more than MAX_SUBSTEPS = {MAX_SUBSTEPS} internal steps "
-            f"of {value_text(h)} s, the most one step may take; split it into steps of at most {value_text(MAX_SUBSTEPS * h)} s")
+    return (f"communication step size {value_text(step)} s needs more than MAX_SUBSTEPS = {MAX_SUBSTEPS} "
+            f"internal steps of {value_text(h)} s, the most one step may take; split it into steps of at most "
+            f"{value_text(MAX_SUBSTEPS * h)} s")
 
 
 def check_modes(omega_max: float) -> None:
@@ -120,16 +121,17 @@ def check_modes(omega_max: float) -> None:
     overflows the modes, and no step rule follows from them.
     """
     if not (math.isfinite(omega_max) and omega_max > 0.0):
-        raise ValueError(f"the highest natural frequency omega_max = {value_text(omega_max)} rad/s of these parameters is not "
-                         "finite and positive; check the stiffnesses and inertias")
+        raise ValueError(f"the highest natural frequency omega_max = {value_text(omega_max)} rad/s of these "
+                         "parameters is not finite and positive; check the stiffnesses and inertias")
 
 
 def check_step_rate(h: float, omega_max: float) -> None:
     """Refuse an internal step ``h`` [s] that needs more than :data:`MAX_STEP_RATE` steps per simulated second."""
     if not 1.0 / h <= MAX_STEP_RATE:
-        raise ValueError(f"the internal step {value_text(h)} s needs {value_text(1.0 / h)} internal steps per simulated second, more "
-                         f"than MAX_STEP_RATE = {value_text(MAX_STEP_RATE)} (omega_max = {value_text(omega_max)} rad/s); lower the "
-                         "stiffest mode (stiffnesses, inertias) or raise solver.internalStep")
+        raise ValueError(f"the internal step {value_text(h)} s needs {value_text(1.0 / h)} internal steps per "
+                         f"simulated second, more than MAX_STEP_RATE = {value_text(MAX_STEP_RATE)} (omega_max = "
+                         f"{value_text(omega_max)} rad/s); lower the stiffest mode (stiffnesses, inertias) or raise "
+                         "solver.internalStep")
 
 
 def check_start_energy(energy_reference: float) -> None:

@@ -98,7 +98,8 @@ class DriveModel:
             raise ValueError(
                 f"parameter solver.internalStep = {value_text(h_user)} s exceeds RK4's stability limit "
                 f"2 sqrt(2) / omega_max = {value_text(limit)} s of this drive's stiffest mode (omega_max = "
-                f"{value_text(self.omega_max)} rad/s); allowed: (0, {value_text(limit)}] s, or 0 for the automatic rule")
+                f"{value_text(self.omega_max)} rad/s); allowed: (0, {value_text(limit)}] s, or 0 for the "
+                "automatic rule")
         self.h = h_user if h_user > 0.0 else integrator.automatic_step(self.omega_max)
         integrator.check_step_rate(self.h, self.omega_max)
         if assemble and assembly.needs_assembly(self.constants):

@@ -40,10 +40,7 @@ from __future__ import annotations
 import ast
 import hashlib
 import html
-import os
 import re
-import shutil
-import subprocess
 import sys
 import tempfile
 import uuid
@@ -55,6 +52,8 @@ from xml.etree import ElementTree as ET
 
 import double_worm_drive
 from double_worm_drive import controller_interface as ci
+from double_worm_drive.kernel import toolchain
+from double_worm_drive.kernel.toolchain import WIN64_CC, win64_compiler  # noqa: F401 - this module's API too
 
 from harness.cosim.build import patch_model_description
 
@@ -68,8 +67,6 @@ GUID_PLACEHOLDER = "@FMU_GUID@"
 CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fvisibility=hidden", "-Wall", "-Wextra")
 #: FMI 2.0 platform folder of the binary.
 PLATFORM = "linux64"
-#: Debian's (gcc-mingw-w64-x86-64) cross compiler for binaries/win64.
-WIN64_CC = "x86_64-w64-mingw32-gcc"
 #: Flags of the win64 build.  Only the fmi2 functions are exported (``DRIVE_API`` empty: the kernel's
 #: ctypes exports stay inside), libgcc is linked in, so the DLL needs only KERNEL32 and msvcrt, and the
 #: symbol table is stripped (-s).
@@ -130,31 +127,17 @@ def content_guid(*parts: bytes) -> str:
     return "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=4)) + "}"
 
 
-def win64_compiler() -> str | None:
-    """Path of the mingw-w64 cross compiler (:data:`WIN64_CC`), or None when it is not installed."""
-    return shutil.which(WIN64_CC)
-
-
 def compile_shared_library(sources: Sequence[Path], output: Path, include_dirs: Sequence[Path] = (),
                            extra_cflags: Sequence[str] = (), platform: str = PLATFORM) -> Path:
     """Compile ``sources`` into the shared library ``output`` with :data:`CFLAGS`, the FMI headers and -lm.
 
-    ``platform="win64"`` cross-compiles a DLL with :data:`WIN64_CC` and :data:`WIN64_CFLAGS`.
+    ``platform="win64"`` cross-compiles a DLL with :data:`WIN64_CC` and :data:`WIN64_CFLAGS`.  The
+    compiler is found and run by :func:`double_worm_drive.kernel.toolchain.compile_shared`; its
+    errors are ``RuntimeError`` subclasses (``CompilerNotFound`` says "not found").
     """
-    if platform == "win64":
-        cc, flags = win64_compiler() or WIN64_CC, WIN64_CFLAGS
-    else:
-        cc, flags = os.environ.get("CC", "cc"), CFLAGS
-    output.parent.mkdir(parents=True, exist_ok=True)
-    command = [cc, *flags, *extra_cflags, *(f"-I{d}" for d in include_dirs), f"-I{fmi_headers()}",
-               *map(str, sources), "-o", str(output), "-lm"]
-    try:
-        result = subprocess.run(command, capture_output=True, text=True)
-    except FileNotFoundError:
-        raise RuntimeError(f"C compiler {cc!r} not found (set $CC)") from None
-    if result.returncode != 0:
-        raise RuntimeError(f"compilation failed ({' '.join(command)}):\n{result.stderr}")
-    return output
+    flags = WIN64_CFLAGS if platform == "win64" else CFLAGS
+    return toolchain.compile_shared(sources, output, [*flags, *extra_cflags], [*include_dirs, fmi_headers()],
+                                    platform=platform)
 
 
 def _with_source_files(model_description: str, model_identifier: str, c_files: Sequence[str]) -> str:

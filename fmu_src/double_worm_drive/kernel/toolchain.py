@@ -1,11 +1,20 @@
-"""Build time: find the C compiler and compile the kernel (and the native setup) into a shared library.
+"""Build time: the one place that finds and runs a C compiler.
 
-The one place that runs a compiler for the Python package: :func:`build_kernel`
-generates the headers (:mod:`.generate`), copies the C sources next to them
-and compiles; :func:`compile_library` is the compile-and-report step that
-:mod:`..setup_compiled` uses too.  No FMU imports this module: the pythonfmu
-FMU ships the library it built (``kernel/``), and :mod:`..compiled` loads it.
-Standard library only.
+* :func:`compiler` finds it: ``$CC`` (split like a shell word list), else
+  ``cc``, else ``gcc``; for ``platform="win64"`` Debian's mingw-w64 cross
+  compiler :data:`WIN64_CC`.
+* :func:`compile_shared` runs it on C sources into a shared library and
+  reports a failure with the compiler's message (:class:`KernelBuildError`;
+  :class:`CompilerNotFound` when there is none).
+* :func:`build_kernel` generates the kernel's headers (:mod:`.generate`),
+  copies the C sources next to them and compiles them with
+  :data:`KERNEL_CFLAGS`; :func:`compile_library` is that compile step, which
+  :mod:`..setup_compiled` uses too.  The native FMUs
+  (``harness.cosim.native_build``) and the compiled servo compile through
+  :func:`compile_shared` with their own flags.
+
+No FMU imports this module: the pythonfmu FMU ships the library it built
+(``kernel/``), and :mod:`..compiled` loads it.  Standard library only.
 """
 from __future__ import annotations
 
@@ -13,41 +22,75 @@ import os
 import shlex
 import shutil
 import subprocess
-import sysconfig
 from pathlib import Path
+from typing import Sequence
 
 from ..compiled import KERNEL_DIR, KERNEL_SOURCES, library_filename
 from . import generate
 
-__all__ = ["KERNEL_CFLAGS", "KernelBuildError", "build_kernel", "compile_library", "compiler"]
+__all__ = ["KERNEL_CFLAGS", "WIN64_CC", "CompilerNotFound", "KernelBuildError", "build_kernel", "compile_library",
+           "compile_shared", "compiler", "win64_compiler"]
 
 #: Flags the kernel is built with.  No contraction into fused multiply-adds and
 #: no fast-math: either would change results against the Python model.  No semantic
 #: interposition: the exported element functions may be inlined into each other.
 KERNEL_CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-fast-math",
                  "-fno-semantic-interposition")
+#: Debian's (gcc-mingw-w64-x86-64) cross compiler for binaries/win64.
+WIN64_CC = "x86_64-w64-mingw32-gcc"
 
 
 class KernelBuildError(RuntimeError):
-    """The C kernel could not be compiled (no compiler, or the compiler failed)."""
+    """C code could not be compiled (no compiler, or the compiler failed)."""
 
 
-def compiler() -> list[str]:
-    """Command of the C compiler: the ``CC`` environment variable if set, else Python's configured CC, cc or gcc."""
+class CompilerNotFound(KernelBuildError):
+    """No C compiler for the platform is installed."""
+
+
+def win64_compiler() -> str | None:
+    """Path of the mingw-w64 cross compiler (:data:`WIN64_CC`), or None when it is not installed."""
+    return shutil.which(WIN64_CC)
+
+
+def compiler(platform: str = "linux64") -> list[str]:
+    """Command of the C compiler for ``platform`` ("linux64": ``$CC``, cc or gcc; "win64": :data:`WIN64_CC`)."""
+    if platform == "win64":
+        path = win64_compiler()
+        if path is None:
+            raise CompilerNotFound(f"no C compiler for win64: {WIN64_CC} not found (gcc-mingw-w64-x86-64)")
+        return [path]
     if os.environ.get("CC"):
         cmd = shlex.split(os.environ["CC"])
         if not shutil.which(cmd[0]):
-            raise KernelBuildError(f"the C compiler CC={os.environ['CC']!r} is not found")
+            raise CompilerNotFound(f"no C compiler: CC={os.environ['CC']!r} not found")
         return cmd
-    candidates = []
-    cc = sysconfig.get_config_var("CC")
-    if cc:
-        candidates.append(shlex.split(cc))
-    candidates += [["cc"], ["gcc"]]
-    for cmd in candidates:
-        if cmd and shutil.which(cmd[0]):
-            return cmd
-    raise KernelBuildError("no C compiler found (tried Python's CC, cc and gcc)")
+    for name in ("cc", "gcc"):
+        if shutil.which(name):
+            return [name]
+    raise CompilerNotFound("no C compiler: cc and gcc not found (set $CC)")
+
+
+def compile_shared(sources: Sequence[Path], output: Path, flags: Sequence[str], include_dirs: Sequence[Path] = (),
+                   platform: str = "linux64", what: str | None = None) -> Path:
+    """Compile C ``sources`` into the shared library ``output`` with ``flags``, the include folders and -lm.
+
+    Creates ``output``'s folder if missing.  Raises
+    :class:`KernelBuildError` with the compiler's message (``what`` names the
+    build) and :class:`CompilerNotFound` when there is no compiler.
+    """
+    output = Path(output)
+    output.parent.mkdir(parents=True, exist_ok=True)
+    cmd = [*compiler(platform), *flags, *(f"-I{d}" for d in include_dirs), "-o", str(output), *map(str, sources),
+           "-lm"]
+    try:
+        run = subprocess.run(cmd, capture_output=True, text=True)
+    except OSError as exc:
+        raise CompilerNotFound(f"C compiler {cmd[0]!r} not found or not runnable: {exc}") from exc
+    if run.returncode != 0:
+        raise KernelBuildError(f"compiling {what or output.name} failed ({' '.join(cmd)}):\n"
+                               f"{run.stderr.strip() or run.stdout.strip()}")
+    return output
 
 
 def build_kernel(out_dir: Path) -> Path:
@@ -65,16 +108,5 @@ def build_kernel(out_dir: Path) -> Path:
 
 
 def compile_library(library: Path, sources, what: str) -> Path:
-    """Compile C ``sources`` into the shared ``library`` with :data:`KERNEL_CFLAGS`, in its folder.
-
-    Raises :class:`KernelBuildError` with the compiler's message (``what`` names the build).
-    """
-    cmd = [*compiler(), *KERNEL_CFLAGS, "-o", str(library), *map(str, sources), "-lm"]
-    try:
-        run = subprocess.run(cmd, cwd=Path(library).parent, capture_output=True, text=True)
-    except OSError as exc:
-        raise KernelBuildError(f"cannot run the C compiler {cmd[0]!r}: {exc}") from exc
-    if run.returncode != 0:
-        raise KernelBuildError(f"compiling {what} failed ({' '.join(cmd)}):\n"
-                               f"{run.stderr.strip() or run.stdout.strip()}")
-    return library
+    """Compile the kernel's C ``sources`` into the shared ``library`` with :data:`KERNEL_CFLAGS`."""
+    return compile_shared(sources, library, KERNEL_CFLAGS, what=what)

@@ -297,7 +297,8 @@ class DoubleWormDrive(Fmi2Slave):
             model.advance(step_size)
             self._outputs = model.outputs()
         except (ValueError, DivergenceError) as exc:
-            self.log(f"doStep at t = {value_text(current_time)} s, step {value_text(step_size)} s: {exc}", Fmi2Status.error)
+            self.log(f"doStep at t = {value_text(current_time)} s, step {value_text(step_size)} s: {exc}",
+                     Fmi2Status.error)
             return False
         except Exception as exc:  # noqa: BLE001 - a bug must not crash the host either
             self.log(f"doStep at t = {value_text(current_time)} s: internal error {exc!r}", Fmi2Status.error)
