@@ -1,6 +1,7 @@
 """A sweep file is validated whole before any case runs: every bad name or value names its case and key."""
 import pytest
 
+from double_worm_drive.parameters import value_text
 from harness.campaigns.cases import Case, check_cases, load_cases
 from harness.cli import main
 
@@ -51,7 +52,8 @@ def test_a_sweep_file_whose_third_case_is_bad_runs_no_case_and_writes_nothing(pl
     ('law = "magic"', "law", "unknown torque law 'magic'"),
     ('step = 0.0', "step", "expected a positive number"),
     ('params = {"mesh.colour" = 1.0}', "params.mesh.colour", "unknown FMU parameter 'mesh.colour'"),
-    ('params = {"mesh.backlash" = -1e-6}', "params.mesh.backlash", "mesh.backlash = -1e-06 is out of range"),
+    ('params = {"mesh.backlash" = -1e-6}', "params.mesh.backlash",
+     f"mesh.backlash = {value_text(-1e-6)} m is out of range"),
     ('params = {"table.coulombTorque" = 9.0, "table.staticTorque" = 1.0}', "params", "below table.coulombTorque"),
     ('options = {flavour = 1}', "options.flavour", "unknown option 'flavour' for experiment 'step'"),
     ('options = {duration = "long"}', "options.duration", "expected a finite number"),
@@ -93,7 +95,8 @@ def test_valid_cases_pass_and_python_cases_can_be_checked_too():
     ("options = {duration = 0}", "options.duration", "0 is out of range"),
     ("options = {duration = 1e308}", "options.duration", "1e+308 is out of range"),
     ("options = {duration = 12345678901234567890}", "options.duration", "integer 12345678901234567890 beyond 2^53"),
-    ('params = {"table.inertia" = 1e308}', "params.table.inertia", "table.inertia = 1e+308 is out of range"),
+    ('params = {"table.inertia" = 1e308}', "params.table.inertia",
+     f"table.inertia = {value_text(1e308)} kg.m2 is out of range"),
     ("gains = {kp = 1e308}", "gains.kp", "1e+308 is out of range; allowed: [0, 1e+12]"),
     ("gains = {kp = -100.0}", "gains.kp", "wrong sign"),
     ("gains = {kp = 12345678901234567890}", "gains.kp", "beyond 2^53"),
