@@ -466,7 +466,8 @@ def build_native_controller(out_dir: Path, extra_cflags: Sequence[str] = (), win
     """Build ``out_dir/PositionController.fmu``, the controller in plain C; return its path."""
     return build_native_fmu(Path(out_dir) / "PositionController.fmu", "PositionController",
                             controller_model_description(),
-                            [*PLUMBING, NATIVE_SOURCES / "industrial_servo.h", NATIVE_SOURCES / "industrial_servo.c",
+                            [*PLUMBING, NATIVE_SOURCES.parent / "kernel" / "twin_math.h",
+                             NATIVE_SOURCES / "industrial_servo.h", NATIVE_SOURCES / "industrial_servo.c",
                              NATIVE_SOURCES / "position_controller.c"],
                             generated={CONTROLLER_HEADER: controller_header()},
                             documentation=controller_documentation(), extra_cflags=extra_cflags, win64=win64)

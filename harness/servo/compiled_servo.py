@@ -27,8 +27,11 @@ from double_worm_drive.control.industrial import SERVO_MAX_CYCLES, ServoSettings
 import double_worm_drive
 
 NATIVE = Path(double_worm_drive.__file__).resolve().parent / "native"
+KERNEL = Path(double_worm_drive.__file__).resolve().parent / "kernel"
 SOURCES = ("industrial_servo.c", "servo_loop.c")
 HEADERS = ("industrial_servo.h",)
+#: The shared helper header of every C twin (in kernel/).
+SHARED_HEADERS = ("twin_math.h",)
 #: Recorded columns after the inputs and outputs (servo_loop.c's row tail).
 TAIL = ("reference", "reference_speed", "measured", "u")
 _MAX_INTEGERS = 64  # SERVO_LOOP_MAX_INTEGERS of servo_loop.c
@@ -74,6 +77,8 @@ def _digest() -> str:
     h = hashlib.sha256()
     for name in SOURCES + HEADERS:
         h.update(name.encode() + b"\0" + (NATIVE / name).read_bytes())
+    for name in SHARED_HEADERS:
+        h.update(name.encode() + b"\0" + (KERNEL / name).read_bytes())
     return h.hexdigest()[:16]
 
 
@@ -97,7 +102,7 @@ def library() -> ctypes.PyDLL:
         folder.mkdir(parents=True, exist_ok=True)
         partial = folder / f"build-{os.getpid()}.so"
         try:
-            compile_shared_library([NATIVE / name for name in SOURCES], partial, include_dirs=[NATIVE],
+            compile_shared_library([NATIVE / name for name in SOURCES], partial, include_dirs=[NATIVE, KERNEL],
                                    extra_cflags=["-fvisibility=default"])
         except RuntimeError as exc:
             if "not found" in str(exc):

@@ -1,10 +1,11 @@
 /* The industrial servo axis, line for line after double_worm_drive/control/ (filters.py, feedforward.py,
  * industrial.py): the same names, the same operation order, so that with -ffp-contract=off and the same
  * libm the torques are bit-identical to the Python specification
- * (tests/double_worm_drive/control/test_claim_servo_equality.py).  Python's min/max and truthiness are
- * spelled out (py_min, py_max) because they decide ties differently from fmin/fmax.
+ * (tests/harness/servo/test_compiled_servo.py).  Python's min/max, clip and the encoder's rounding
+ * come from twin_math.h, shared by every C twin.
  */
 #include "industrial_servo.h"
+#include "twin_math.h" /* py_min, py_max, clip, quantize: the rules every C twin shares */
 
 #include <math.h>
 #include <stddef.h>
@@ -12,10 +13,6 @@
 #include <string.h>
 
 #define PI 3.14159265358979323846 /* == math.pi */
-#define TWO_PI (2.0 * PI)
-
-static double py_max(double a, double b) { return b > a ? b : a; }
-static double py_min(double a, double b) { return b < a ? b : a; }
 
 /* --- filters.py ------------------------------------------------------------------------------ */
 static const servo_biquad IDENTITY = {1.0, 0.0, 0.0, 0.0, 0.0};
@@ -131,17 +128,6 @@ static void motor_torques(const servo_feedforward *ff, double speed, double acce
 }
 
 /* --- industrial.py ------------------------------------------------------------------------------- */
-static double quantize(double angle, int counts_per_rev) {
-    double inc = TWO_PI / counts_per_rev;
-    return inc * floor(angle / inc + 0.5);
-}
-
-static double clip(double x, double low, double high) {
-    if (x > high) x = high;
-    if (x < low) x = low;
-    return x;
-}
-
 static int sign_of(double x) { return x > 0.0 ? 1 : (x < 0.0 ? -1 : 0); }
 
 /* --- ServoSettings.validate, in its order ------------------------------------------------------ */

@@ -2,8 +2,8 @@
  *
  * A line-for-line port of double_worm_drive/controller.py and of the pythonfmu slave
  * (slaves/PositionController.py): same names, same operation order, so that with -ffp-contract=off the
- * results are bit-identical to the Python FMU.  Python's min/max and truthiness are spelled out
- * (py_min, py_max, `!= 0.0`) because they decide ties and signed zeros differently from fmin/fmax.
+ * results are bit-identical to the Python FMU.  Python's min/max and the encoder's rounding come from
+ * twin_math.h; truthiness is spelled out (`!= 0.0`).
  *
  * The variables (pc_values, pc_variables, PC_GUID) are generated from controller_interface.py into
  * position_controller_variables.h by harness/cosim/native_build.py; the table's checks already refuse
@@ -14,8 +14,7 @@
 
 #include "fmi2_slave.h"
 #include "position_controller_variables.h"
-
-#define TWO_PI (2.0 * 3.14159265358979323846) /* == 2.0 * math.pi */
+#include "twin_math.h" /* py_min, py_max, quantize, TWIN_TWO_PI: the rules every C twin shares */
 
 /* Discrete PID (Tustin) with saturation and clamping or back-calculation anti-windup (controller.PID). */
 typedef struct {
@@ -34,13 +33,6 @@ typedef struct {
     industrial_servo servo; /* kind 2 (control/axis.py IndustrialAxis) */
 } pc_data;
 
-static double py_max(double a, double b) { return b > a ? b : a; }
-static double py_min(double a, double b) { return b < a ? b : a; }
-
-static double quantize(double angle, int counts_per_rev) {
-    double inc = TWO_PI / counts_per_rev;
-    return inc * floor(angle / inc + 0.5);
-}
 
 static void pid_reset(pc_pid *p) { p->d = p->e_prev = p->s = 0.0; }
 
@@ -129,7 +121,7 @@ static void reference(int source, double t, double angle_in, double speed_in, do
     if (source == 0) {
         *angle = angle_in, *speed = speed_in;
     } else if (source == 1) {
-        double w = TWO_PI * frequency, tau = t - start;
+        double w = TWIN_TWO_PI * frequency, tau = t - start;
         if (tau < 0) *angle = 0.0, *speed = 0.0;
         else *angle = amplitude * sin(w * tau), *speed = amplitude * w * cos(w * tau);
     } else {
