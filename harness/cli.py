@@ -198,9 +198,13 @@ def fmu_file(text: str) -> Path:
 
 # --------------------------------------------------------------------------- Ctrl-C
 def _inside_fmu_call(frame) -> bool:
-    """True if ``frame`` runs inside an FMI call (fmpy's wrappers or the Python FMU code they call)."""
+    """True if ``frame`` runs inside an FMI call: fmpy's wrappers or the Python FMU code they call, or the
+    compiled servo loop, which calls the plant FMU from C (its Python frames have no fmpy caller)."""
     import fmpy
 
+    compiled = sys.modules.get("harness.servo.compiled_servo")
+    if compiled is not None and compiled.inside_fmu_call():
+        return True
     root = str(Path(fmpy.__file__).parent)
     while frame is not None:
         if frame.f_code.co_filename.startswith(root):

@@ -83,6 +83,14 @@ def _digest() -> str:
 
 
 _LIBRARY = None
+#: Calls into the compiled loop under way (it calls the plant FMU, whose code may be Python): while
+#: nonzero, an interrupt is held (``harness.cli._on_sigint``) and delivered when the call returns.
+_IN_FMU_CALLS = [0]
+
+
+def inside_fmu_call() -> bool:
+    """True while the compiled loop runs (and with it the plant FMU's code)."""
+    return _IN_FMU_CALLS[0] > 0
 
 
 class CompilerMissing(RuntimeError):
@@ -229,9 +237,13 @@ def run_compiled(master, config, reference, stop_time: float, load=None, progres
                 if load is not None:  # else the loads stay the zeros they were made
                     for i in range(count):
                         loads[i] = load((k + i) * step)
-                done = lib.servo_loop_run(servo.handle, plant_ref, 0.0, step, k, count, int(k + count == n + 1),
-                                          angle, speed, loads_at, pending_at, record_at + k * row_bytes,
-                                          status_ref)
+                _IN_FMU_CALLS[0] += 1  # the plant FMU's code runs inside: Ctrl-C waits (harness.cli._on_sigint)
+                try:
+                    done = lib.servo_loop_run(servo.handle, plant_ref, 0.0, step, k, count, int(k + count == n + 1),
+                                              angle, speed, loads_at, pending_at, record_at + k * row_bytes,
+                                              status_ref)
+                finally:
+                    _IN_FMU_CALLS[0] -= 1
                 if done < count:
                     t = (k + done) * step
                     log = "; ".join(master.messages) or "no log message"

@@ -149,3 +149,19 @@ def test_a_sigkill_of_the_command_leaves_no_worker_and_no_traceback(plant_fmu, t
              and open(f"/proc/{w}/stat").read().rsplit(")", 1)[1].split()[0] != "Z"]
     assert not alive, f"workers {alive} outlived the killed command"
     assert "Traceback" not in err and "BrokenPipeError" not in err, err
+
+
+def test_an_interrupt_waits_while_the_compiled_loop_runs_the_plant_fmu():
+    """The compiled servo loop calls the (possibly pythonfmu) plant from C, so no fmpy frame is on the
+    stack: the handler must still see that an FMU call is under way and hold the interrupt."""
+    from harness import cli
+    from harness.servo import compiled_servo
+
+    frame = sys._getframe()
+    assert not cli._inside_fmu_call(frame)
+    compiled_servo._IN_FMU_CALLS[0] += 1
+    try:
+        assert cli._inside_fmu_call(frame)
+    finally:
+        compiled_servo._IN_FMU_CALLS[0] -= 1
+    assert not cli._inside_fmu_call(frame)
