@@ -38,7 +38,6 @@ from double_worm_drive.parameters import validate
 
 from harness.servo.defaults import GM_MIN, IPO_CYCLES, PM_MIN, SERVO_CLOCK
 from harness.servo.design import response_margins
-from harness.servo.design_cache import summary  # noqa: F401  (the report of a design, importable here too)
 
 #: Current loop's equivalent time constant [s]: two 62.5 us current-controller cycles.
 CURRENT_TIME = 125e-6
