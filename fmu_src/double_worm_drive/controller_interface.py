@@ -99,6 +99,13 @@ SERVO_PARAMETERS = (
     ("motorB.torqueLimit", "Real", "N.m", 20.0, (0.0, None), "Peak torque of motor B (kind 2, double drives)"),
 ) + _SERVO_ROWS + _FEEDFORWARD_ROWS
 ALL_PARAMETERS = PARAMETERS + SERVO_PARAMETERS
+#: The name a servo setting's refusal gives it (``ServoSettings.validate``'s ``names``; the C twin's table).
+MESSAGE_NAMES = {**SERVO_NAMES, **{f"feedforward.{f}": n for f, n in FEEDFORWARD_NAMES.items()}}
+
+
+def defaults() -> dict:
+    """Every parameter's default value, by name."""
+    return {row[0]: row[3] for row in ALL_PARAMETERS}
 STRICT_POSITIVE = {"controller.sampleTime", "controller.torqueLimit", "drive.totalRatio", "pid.tf", "sync.tf",
                    "motorA.torqueLimit", "motorB.torqueLimit"}
 INPUTS = (("motorA.angle", "rad", "Motor A angle (plant output)"), ("motorB.angle", "rad", "Motor B angle (plant output)"),
@@ -154,5 +161,4 @@ def validate(values: dict) -> None:
                 allowed = "> 0" if name in STRICT_POSITIVE else (f">= {lo}" if lo is not None else "finite")
                 raise ValueError(f"parameter {name} = {v!r} [{unit}] out of range; allowed: {allowed}")
     if int(values["controller.kind"]) == 2:
-        servo_settings(values).validate({**SERVO_NAMES, **{f"feedforward.{f}": n
-                                                            for f, n in FEEDFORWARD_NAMES.items()}})
+        servo_settings(values).validate(MESSAGE_NAMES)

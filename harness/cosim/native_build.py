@@ -368,13 +368,8 @@ def controller_header(guid: str = GUID_PLACEHOLDER) -> str:
 
 def _servo_mapping() -> list[str]:
     """C of controller_interface.servo_settings and of the names its messages give the settings."""
-    from dataclasses import fields
-
-    from double_worm_drive.control.feedforward import FeedForward
-
-    ff_fields = {f.name for f in fields(FeedForward)}
     pairs = [(f"s->{f}", n) for f, n in ci.SERVO_NAMES.items()]
-    pairs += [(f"s->feedforward.{f}", n) for f, n in ci.FEEDFORWARD_NAMES.items() if f in ff_fields]
+    pairs += [(f"s->feedforward.{f}", n) for f, n in ci.FEEDFORWARD_NAMES.items()]
     lines = ['#include "industrial_servo.h"', "",
              "/* controller_interface.servo_settings: the industrial servo's settings from the parameters. */",
              "static void pc_servo_settings(const pc_values *v, servo_settings *s) {",
@@ -382,8 +377,7 @@ def _servo_mapping() -> list[str]:
     lines += [f"    {target} = v->{name.replace('.', '_')};" for target, name in pairs]
     lines += ["}", "", "/* The parameter that a setting's message names (ServoSettings.validate's `names`). */",
               "static const char *const pc_setting_names[][2] = {"]
-    lines += [f"    {{{_c_string(f)}, {_c_string(n)}}}," for f, n in ci.SERVO_NAMES.items()]
-    lines += [f"    {{{_c_string('feedforward.' + f)}, {_c_string(n)}}}," for f, n in ci.FEEDFORWARD_NAMES.items()]
+    lines += [f"    {{{_c_string(f)}, {_c_string(n)}}}," for f, n in ci.MESSAGE_NAMES.items()]
     lines += ["};", ""]
     return lines
 

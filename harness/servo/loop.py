@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 from double_worm_drive.control.axis import axis_for
 from double_worm_drive.control.industrial import IndustrialServo, ServoSettings
-from double_worm_drive.controller_interface import ALL_PARAMETERS
+from double_worm_drive.controller_interface import defaults
 from numpy.lib import recfunctions as rfn
 
 from harness.servo.encoders import MOTOR_COUNTS, TABLE_COUNTS
@@ -102,7 +102,7 @@ def run_loop(master, config: LoopConfig, reference: Reference, stop_time: float,
         raise ValueError(f"delay must be 0 or 1 samples, not {config.delay!r}")
     from harness.servo.fmu_parameters import parameters
 
-    axis = axis_for(_with_defaults(parameters(config)))
+    axis = axis_for({**defaults(), **parameters(config)})
     extra = {"reference": [], "reference_speed": [], "measured": [], "u": [], "load": []}
     pending = [(0.0, 0.0)]
     feed = {"reference.angle": 0.0, "reference.speed": 0.0}
@@ -123,11 +123,6 @@ def run_loop(master, config: LoopConfig, reference: Reference, stop_time: float,
 
     data = master.run(stop_time, config.step, inputs, parameters=config.plant, progress=progress)
     return rfn.append_fields(data, list(extra), [np.array(v) for v in extra.values()], usemask=False)
-
-
-def _with_defaults(values: dict) -> dict:
-    """Every controller FMU parameter: ``values`` over the interface's defaults."""
-    return {**{row[0]: row[3] for row in ALL_PARAMETERS}, **values}
 
 
 _WARNED: set = set()

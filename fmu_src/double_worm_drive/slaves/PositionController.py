@@ -28,7 +28,7 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from double_worm_drive.control.axis import axis_for
-from double_worm_drive.controller_interface import ALL_PARAMETERS, INPUTS, OUTPUTS, PARAMETERS, SERVO_PARAMETERS
+from double_worm_drive.controller_interface import INPUTS, OUTPUTS, PARAMETERS, SERVO_PARAMETERS, defaults
 from double_worm_drive.slave_support import CallSequence, escape, open_state, seal_state
 
 class PositionController(Fmi2Slave):
@@ -48,7 +48,7 @@ class PositionController(Fmi2Slave):
         super().__init__(**kwargs)
         self._calls: CallSequence | None = None  # the generic plumbing of slave_support, as in the plant slave
         self._fault: str | None = None
-        self._values = {p[0]: p[3] for p in ALL_PARAMETERS}
+        self._values = defaults()
         self._inputs = {name: 0.0 for name, _u, _d in INPUTS}
         self._ctrl = None
         self._error = None

@@ -26,13 +26,13 @@ def test_quantize_to_the_nearest_count():
 def _stepped_law(law):
     """The specification's Law that the FMU parameters of the harness law ``law`` build (the one mapping)."""
     from double_worm_drive.control.axis import BaselineAxis
-    from double_worm_drive.controller_interface import ALL_PARAMETERS
+    from double_worm_drive.controller_interface import defaults
 
     from harness.servo.fmu_parameters import law_parameters
     from harness.servo.loop import LoopConfig
 
     config = LoopConfig(gains=PIDGains(1.0), law=law)
-    values = {**{row[0]: row[3] for row in ALL_PARAMETERS}, **law_parameters(law, config)}
+    values = {**defaults(), **law_parameters(law, config)}
     return BaselineAxis(values).law
 
 
