@@ -51,9 +51,10 @@ def test_bad_requests_are_refused_before_any_run(kwargs, text, tmp_path):
         commission_qec("double", "semi", tmp_path / "no-such.fmu", **kwargs)
 
 
-def test_cli_refuses_a_baseline_with_qec_in_one_line(tmp_path):
-    result = subprocess.run([sys.executable, "-m", "harness", "tune", "--qec", "--controller", "pid", "--out",
-                             str(tmp_path)], capture_output=True, text=True, timeout=120)
+def test_cli_refuses_a_baseline_with_qec_in_one_line(plant_fmu, tmp_path):
+    # a built FMU, so that the refusal tested is the servo's, on a clean checkout too (no dist/)
+    result = subprocess.run([sys.executable, "-m", "harness", "tune", "--qec", "--controller", "pid", "--fmu",
+                             str(plant_fmu), "--out", str(tmp_path)], capture_output=True, text=True, timeout=120)
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "--qec" in lines[0], result.stderr
