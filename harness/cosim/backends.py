@@ -24,6 +24,7 @@ import contextlib
 import hashlib
 import os
 import shutil
+import sys
 import tempfile
 import threading
 import uuid
@@ -106,6 +107,25 @@ def _exit_with_parent() -> None:
         os._exit(0)
 
     threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+
+
+#: Warning filter handed to multiprocessing's resource tracker (see :func:`_quiet_resource_tracker`).
+TRACKER_WARNINGS = "ignore:resource_tracker:UserWarning"
+
+
+def _quiet_resource_tracker() -> None:
+    """Start-up flag for the resource tracker: no "leaked semaphore objects" line after a SIGKILL.
+
+    The pool's queues hold POSIX semaphores, which multiprocessing's resource
+    tracker (a process of its own) registers.  When the command is killed, the
+    tracker unlinks them itself, then warns that it found them: the semaphores
+    are gone (tests/harness/campaigns/test_interrupt.py checks /dev/shm), and the
+    line only alarms.  The tracker takes its warning filters from this process's
+    ``sys.warnoptions`` when it starts (``multiprocessing.util._args_from_interpreter_flags``),
+    so this filter must be in place before the first pool.
+    """
+    if TRACKER_WARNINGS not in sys.warnoptions:
+        sys.warnoptions.append(TRACKER_WARNINGS)
 
 
 @contextlib.contextmanager
@@ -212,6 +232,7 @@ class LocalBackend:
             return
         import multiprocessing
 
+        _quiet_resource_tracker()
         pool = multiprocessing.get_context("spawn").Pool(self.jobs, initializer=_init_worker,
                                                          initargs=(str(fmu), designs, _picklable_design_hook()))
         try:

@@ -5,6 +5,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -132,10 +133,19 @@ def _children(pid: int) -> list[int]:
     return found
 
 
+def _semaphores() -> list[str]:
+    """Named POSIX semaphores of multiprocessing (sem.mp-*) in /dev/shm."""
+    shm = Path("/dev/shm")
+    return [p.name for p in shm.glob("sem.mp-*")] if shm.is_dir() else []
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads the process table from /proc")
 def test_a_sigkill_of_the_command_leaves_no_worker_and_no_traceback(plant_fmu, tmp_path):
-    """Workers of a killed command printed a BrokenPipeError traceback each; they now leave quietly at once."""
+    """Workers of a killed command printed a BrokenPipeError traceback each; they now leave quietly at once.
+
+    The resource tracker unlinks the pool's semaphores and says nothing of them."""
+    semaphores = set(_semaphores())
     proc, _out = _started_sweep(plant_fmu, tmp_path)
     workers = _children(proc.pid)
     assert workers, "the sweep has no worker processes"
@@ -149,6 +159,11 @@ def test_a_sigkill_of_the_command_leaves_no_worker_and_no_traceback(plant_fmu, t
              and open(f"/proc/{w}/stat").read().rsplit(")", 1)[1].split()[0] != "Z"]
     assert not alive, f"workers {alive} outlived the killed command"
     assert "Traceback" not in err and "BrokenPipeError" not in err, err
+    assert "leaked semaphore" not in err, err
+    t0 = time.monotonic()
+    while set(_semaphores()) - semaphores and time.monotonic() - t0 < 30:
+        time.sleep(0.2)
+    assert not set(_semaphores()) - semaphores, "the killed command left semaphores in /dev/shm"
 
 
 def test_an_interrupt_waits_while_the_compiled_loop_runs_the_plant_fmu():
