@@ -9,9 +9,10 @@ Errors never raise a Python exception across the FMI boundary: pythonfmu
 0.7 turns one into fmi2Fatal and then releases the slave's Python objects
 twice (``handle_py_exception`` calls ``cleanPyObject`` and so does the
 destructor), which corrupts the host process.  pythonfmu 0.7 has no way for
-Python code to return fmi2Error from a get, set or state call, so the slave
-overrides pythonfmu's accessors (which raise on an unknown value reference or
-a wrong type) and never raises (docs/using-the-fmu.md):
+Python code to return fmi2Error from a get, set or state call, so the slave's
+base, ``slave_base.GuardedSlave`` (shared with the controller slave), replaces
+pythonfmu's accessors (which raise on an unknown value reference or a wrong
+type) and never raises (docs/using-the-fmu.md):
 
 * an unknown value reference, a get or set of the wrong type, or a corrupt
   serialized state: an error log naming the cause; the call itself returns
@@ -42,18 +43,17 @@ from __future__ import annotations
 
 import math
 
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu import Fmi2Causality, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from double_worm_drive.signals import CALCULATED, INPUTS, OUTPUTS, calculated_values
 from double_worm_drive.model import DivergenceError, DriveModel
 from double_worm_drive.parameters import PARAMETERS, defaults, value_text
-from double_worm_drive.slave_support import INSTANTIATED, TERMINATED, CallSequence, escape, open_state, seal_state
+from double_worm_drive.slave_base import TYPES as _TYPES, GuardedSlave
+from double_worm_drive.slave_support import INSTANTIATED, TERMINATED, CallSequence
 
-_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 
-
-class DoubleWormDrive(Fmi2Slave):
+class DoubleWormDrive(GuardedSlave):
     """Double worm-gear anti-backlash rotary-table drive (drive.mode 1) or its single-worm baseline (0)."""
 
     author = "double-worm-drive developers"
@@ -65,15 +65,11 @@ class DoubleWormDrive(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self._calls: CallSequence | None = None  # None while the variables register (pythonfmu reads their starts)
         self._values = defaults()
         self._inputs = {s.name: 0.0 for s in INPUTS}
         self._model: DriveModel | None = None
         self._outputs: dict = {}
         self._calculated: dict = {}
-        self._initialized = False
-        self._error: str | None = None  # why the parameters do not make a model
-        self._fault: str | None = None  # an illegal call since the last step, refused at the next doStep
         #: why this instance refuses every step (an instantiation pythonfmu accepted but FMI does not)
         self._refused = None if kwargs.get("instance_name") else (
             "fmi2Instantiate: the instance name is empty; every doStep of this instance is refused")
@@ -102,65 +98,10 @@ class DoubleWormDrive(Fmi2Slave):
                               if isinstance(var, Real) and var.causality == Fmi2Causality.output}
         self._contact_names = {var.value_reference: var.name for var in self.vars.values()
                                if isinstance(var, Integer) and var.causality == Fmi2Causality.output}
-        self._calls = CallSequence()
+        self._start_sequence()
 
-    def to_xml(self, model_options=None):
-        # the build reads every start value through get_*: no FMI call sequence applies to it
-        calls, self._calls = self._calls, None
-        try:
-            return super().to_xml(model_options if model_options is not None else {})
-        finally:
-            self._calls = calls
-
-    # --- guarded FMI accessors (pythonfmu's raise, which is fmi2Fatal) --------
-    def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
-        """pythonfmu's log with '%' escaped: the host's logger reads the message as a printf format."""
-        super().log(escape(msg), status, category)
-
-    def _illegal(self, message: str):
-        self.log(message, Fmi2Status.error)
-        self._fault = self._fault or message
-
-    def _in_sequence(self, call: str, latch: bool = True) -> bool:
-        """False, after an error log, if ``call`` is illegal in the FMI state now.
-
-        ``latch``: the next doStep is refused too.  Not for a get or a set: some hosts (the ecos CLI) read
-        every variable right after instantiation and go on; the error log and the missing values
-        (NaN, 0, false, "") for such a get say enough.
-        """
-        refusal = None if self._calls is None else self._calls.refusal(call)
-        if refusal is not None:
-            if latch:
-                self._illegal(refusal)
-            else:
-                self.log(refusal, Fmi2Status.error)
-        return refusal is None
-
-    def _get(self, vrs, kind: str, missing, cast):
-        if not self._in_sequence(f"fmi2Get{kind}", latch=False):
-            return [missing] * len(vrs)
-        values = []
-        for vr in vrs:
-            var = self.vars.get(vr)
-            if var is None or not isinstance(var, _TYPES[kind]):
-                what = "no variable" if var is None else f"{var.name}, a {type(var).__name__}"
-                self._illegal(f"fmi2Get{kind}: value reference {vr} is {what}, not a {kind} variable")
-                values.append(missing)
-            else:
-                values.append(cast(var.getter()))
-        return values
-
-    def _set(self, vrs, values, kind: str):
-        if not self._in_sequence(f"fmi2Set{kind}", latch=False):
-            return
-        for vr, value in zip(vrs, values):
-            var = self.vars.get(vr)
-            if var is None or not isinstance(var, _TYPES[kind]) or var.setter is None:
-                what = ("no variable" if var is None else f"{var.name}, a {type(var).__name__}"
-                        if not isinstance(var, _TYPES[kind]) else f"{var.name}, which cannot be set")
-                self._illegal(f"fmi2Set{kind}: value reference {vr} is {what}; {value!r} ignored")
-            else:
-                var.setter(value)
+    def _forget(self):
+        self._model = None
 
     def get_real(self, vrs):
         # hot path: the outputs of the last step, one dict lookup each
@@ -170,7 +111,7 @@ class DoubleWormDrive(Fmi2Slave):
                 return [out[names[vr]] for vr in vrs]
             except KeyError:
                 pass
-        return self._get(vrs, "Real", math.nan, float)
+        return self._get(vrs, "Real")
 
     def get_integer(self, vrs):
         names, out, calls = self._contact_names, self._outputs, self._calls
@@ -179,49 +120,9 @@ class DoubleWormDrive(Fmi2Slave):
                 return [out[names[vr]] for vr in vrs]
             except KeyError:
                 pass
-        return self._get(vrs, "Integer", 0, int)
-
-    def get_boolean(self, vrs):
-        return self._get(vrs, "Boolean", False, bool)
-
-    def get_string(self, vrs):
-        return self._get(vrs, "String", "", str)
-
-    def set_real(self, vrs, values):
-        self._set(vrs, values, "Real")
-
-    def set_integer(self, vrs, values):
-        self._set(vrs, values, "Integer")
-
-    def set_boolean(self, vrs, values):
-        self._set(vrs, values, "Boolean")
-
-    def set_string(self, vrs, values):
-        self._set(vrs, values, "String")
+        return self._get(vrs, "Integer")
 
     # --- variable accessors -------------------------------------------------
-    def _param_getter(self, name):
-        return lambda: self._values[name]
-
-    def _param_setter(self, name):
-        def setter(value):
-            if self._initialized:
-                self.log(f"parameter {name} cannot be changed after initialization; "
-                         f"{value!r} ignored", Fmi2Status.error)
-                return
-            self._values[name] = value
-            self._model = None
-            self._error = None
-        return setter
-
-    def _input_getter(self, name):
-        return lambda: self._inputs[name]
-
-    def _input_setter(self, name):
-        def setter(value):
-            self._inputs[name] = value
-        return setter
-
     def _output_getter(self, name):
         kind = next(s.kind for s in OUTPUTS if s.name == name)
 
@@ -261,10 +162,6 @@ class DoubleWormDrive(Fmi2Slave):
     def setup_experiment(self, start_time, stop_time, tolerance):
         self._in_sequence("fmi2SetupExperiment")
 
-    def enter_initialization_mode(self):
-        if self._in_sequence("fmi2EnterInitializationMode"):
-            self._calls.done("fmi2EnterInitializationMode")
-
     def exit_initialization_mode(self):
         if not self._in_sequence("fmi2ExitInitializationMode"):
             return
@@ -272,10 +169,6 @@ class DoubleWormDrive(Fmi2Slave):
             self.log(self._error, Fmi2Status.error)
         self._initialized = True
         self._calls.done("fmi2ExitInitializationMode")
-
-    def terminate(self):
-        if self._in_sequence("fmi2Terminate"):
-            self._calls.done("fmi2Terminate")
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         refusal = self._refused or self._calls.refusal("fmi2DoStep")
@@ -326,23 +219,10 @@ class DoubleWormDrive(Fmi2Slave):
                 model.set_state(state["model"])
             outputs, calculated = model.outputs(), calculated_values(model)
         except Exception as exc:  # noqa: BLE001 - nothing may cross the FMI boundary
-            self._illegal(f"fmi2SetFMUstate / fmi2DeSerializeFMUstate: the state is not one of this FMU's "
-                          f"({exc}); the instance keeps its state")
+            self._refuse_state(str(exc))
             return
         self._values, self._inputs, self._model, self._error = values, inputs, model, None
         self._outputs, self._calculated = outputs, calculated
         self._initialized = bool(state["initialized"])
         self._calls = sequence
         self._fault = None  # the instance is now exactly as it was when the state was taken
-
-    @staticmethod
-    def _fmu_state_to_bytes(state) -> bytes:
-        return seal_state("DoubleWormDrive", state)
-
-    @staticmethod
-    def _fmu_state_from_bytes(state: bytes):
-        # pythonfmu calls this on the class; a corrupt blob must not raise (fmi2Fatal): it is refused when set
-        try:
-            return open_state("DoubleWormDrive", state)
-        except Exception as exc:  # noqa: BLE001
-            return {"corrupt": f"corrupt serialized state: {exc}"}

@@ -15,23 +15,26 @@ As in the plant FMU, no Python exception crosses the FMI boundary (pythonfmu
 exitInitializationMode and every doStep is then refused with fmi2Discard;
 non-finite inputs refuse the step with a message naming the input and time.
 
-The parameter/input accessors repeat the plant slave's few lines on purpose:
-a helper module shared by both FMUs would be imported under one name into a
-host that loads both, and pythonfmu FMUs must not share module names
-(pythonfmu issue #228).
+The FMI plumbing (guarded accessors: a bad value reference or type is an
+error log and a refused next step, never an exception; the call sequence;
+the sealed state) is the base both slaves share, ``slave_base.GuardedSlave``,
+shipped inside each FMU under a name unique to its sources (pythonfmu issue
+#228: two FMUs in one host must not share module names).
 """
 from __future__ import annotations
 
 import math
 
-from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu import Fmi2Causality, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from double_worm_drive.control.axis import axis_for
 from double_worm_drive.controller_interface import INPUTS, OUTPUTS, PARAMETERS, SERVO_PARAMETERS, defaults
-from double_worm_drive.slave_support import CallSequence, escape, open_state, seal_state
+from double_worm_drive.slave_base import GuardedSlave
+from double_worm_drive.slave_support import CallSequence
 
-class PositionController(Fmi2Slave):
+
+class PositionController(GuardedSlave):
     """Rotary-table position controller: PID or P-PI cascade with a torque law (1 kHz baselines), or the
     industrial servo (controller.kind 2)."""
 
@@ -46,13 +49,9 @@ class PositionController(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self._calls: CallSequence | None = None  # the generic plumbing of slave_support, as in the plant slave
-        self._fault: str | None = None
         self._values = defaults()
         self._inputs = {name: 0.0 for name, _u, _d in INPUTS}
         self._ctrl = None
-        self._error = None
-        self._initialized = False
         self._time = 0.0
         self._out = (0.0,) * len(OUTPUTS)
         self._register_parameters(PARAMETERS)
@@ -65,7 +64,7 @@ class PositionController(Fmi2Slave):
                                         initial=Fmi2Initial.calculated, description=f"[{unit}] {desc}",
                                         getter=self._output_getter(index)))
         self._register_parameters(SERVO_PARAMETERS)  # after the outputs: the released value references stay
-        self._calls = CallSequence()
+        self._start_sequence()
 
     def _register_parameters(self, rows) -> None:
         for name, kind, unit, _default, _rng, desc in rows:
@@ -74,31 +73,8 @@ class PositionController(Fmi2Slave):
                                        description=f"[{unit}] {desc}", getter=self._param_getter(name),
                                        setter=self._param_setter(name)))
 
-    # --- generic plumbing (double_worm_drive.slave_support) -------------------
-    def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
-        super().log(escape(msg), status, category)
-
-    def to_xml(self, model_options=None):
-        calls, self._calls = self._calls, None  # the build reads the start values through get_*
-        try:
-            return super().to_xml(model_options if model_options is not None else {})
-        finally:
-            self._calls = calls
-
-    def _in_sequence(self, call: str) -> bool:
-        refusal = None if self._calls is None else self._calls.refusal(call)
-        if refusal is not None:
-            self.log(refusal, Fmi2Status.error)
-            self._fault = self._fault or refusal
-        return refusal is None
-
-    def enter_initialization_mode(self):
-        if self._in_sequence("fmi2EnterInitializationMode"):
-            self._calls.done("fmi2EnterInitializationMode")
-
-    def terminate(self):
-        if self._in_sequence("fmi2Terminate"):
-            self._calls.done("fmi2Terminate")
+    def _forget(self):
+        self._ctrl = None
 
     def _get_fmu_state(self):
         state = super()._get_fmu_state()
@@ -107,49 +83,14 @@ class PositionController(Fmi2Slave):
 
     def _set_fmu_state(self, state):
         if "corrupt" in state:
-            self.log(f"fmi2SetFMUstate / fmi2DeSerializeFMUstate: the state is not one of this FMU's "
-                     f"({state['corrupt']}); the instance keeps its state", Fmi2Status.error)
-            self._fault = self._fault or state["corrupt"]
+            self._refuse_state(state["corrupt"])
             return
         state = dict(state)
         sequence = CallSequence(state.pop("_fmi_state", "instantiated"))
         super()._set_fmu_state(state)
         self._calls, self._fault = sequence, None
 
-    @staticmethod
-    def _fmu_state_to_bytes(state) -> bytes:
-        return seal_state("PositionController", state)
-
-    @staticmethod
-    def _fmu_state_from_bytes(state: bytes):
-        try:
-            return open_state("PositionController", state)
-        except Exception as exc:  # noqa: BLE001 - a raise here is fmi2Fatal
-            return {"corrupt": f"corrupt serialized state: {exc}"}
-
     # --- variable accessors -------------------------------------------------
-    def _param_getter(self, name):
-        return lambda: self._values[name]
-
-    def _param_setter(self, name):
-        def setter(value):
-            if self._initialized:
-                self.log(f"parameter {name} cannot be changed after initialization; {value!r} ignored",
-                         Fmi2Status.error)
-                return
-            self._values[name] = value
-            self._ctrl = None
-            self._error = None
-        return setter
-
-    def _input_getter(self, name):
-        return lambda: self._inputs[name]
-
-    def _input_setter(self, name):
-        def setter(value):
-            self._inputs[name] = value
-        return setter
-
     def _output_getter(self, index):
         def getter():
             if not self._ensure():

@@ -130,6 +130,23 @@ elif case == "sequence":
     seen.append(("second terminate", call(s.terminate)[0], errors()))
     for what, status, logged in seen:
         say(what.replace(" ", "_"), status, bool(logged), all("not allowed in state" in m or "refused" in m for m in logged))
+elif case == "bad-references":
+    s = new()
+    start(s)
+    of_type = {t: next(v.valueReference for v in md.modelVariables if v.type == t and v.causality == "parameter")
+               for t in ("Real", "Integer")}
+    step = s.getReal([vr["controller.sampleTime"]])[0] if "controller.sampleTime" in vr else 1e-3
+    errors()
+    for what, f, args in (("getReal_unknown", s.getReal, ([99999],)), ("setReal_unknown", s.setReal, ([99999], [1.0])),
+                          ("setReal_on_Integer", s.setReal, ([of_type["Integer"]], [0.5])),
+                          ("getInteger_on_Real", s.getInteger, ([of_type["Real"]],)),
+                          ("getString_on_Real", s.getString, ([of_type["Real"]],))):
+        status, _ = call(f, *args)
+        logged = errors()
+        refused, _ = call(s.doStep, 0.0, step)
+        errors()
+        say(what, status, any(f"value reference {args[0][0]}" in m for m in logged), refused)
+    say("good_doStep", call(s.doStep, 0.0, step)[0])
 elif case == "empty-name":
     s = new("")
     start(s)
@@ -209,6 +226,20 @@ def test_the_controller_shares_the_call_sequence_and_the_sealed_state(controller
     assert lines["terminate_instantiated"][1:] == ["True"]
     assert lines["latched_doStep"] == ["2", "True"]
     assert lines["edited_state"] == ["True"]
+
+
+@pytest.mark.parametrize("which", ["plant", "controller"])
+def test_both_slaves_refuse_a_bad_value_reference_or_type_with_a_log_and_a_refused_step(which, plant_fmu,
+                                                                                       controller_fmu, tmp_path):
+    """pythonfmu 0.7's own accessors raise here (fmi2Fatal, then a double free in the host).  The slaves' one
+    base (double_worm_drive/slave_base.py) answers with an error log naming the value reference, and the next
+    doStep is refused with fmi2Discard: the error status a pythonfmu slave can give."""
+    fmu, identifier = (plant_fmu, "DoubleWormDrive") if which == "plant" else (controller_fmu, "PositionController")
+    lines = {w[0]: w[1:] for w in _run(fmu, identifier, "bad-references", tmp_path)["_lines"]}
+    for call in ("getReal_unknown", "setReal_unknown", "setReal_on_Integer", "getInteger_on_Real",
+                 "getString_on_Real"):
+        assert lines[call][1:] == ["True", "2"], (call, lines)   # logged, and the next doStep is fmi2Discard
+    assert lines["good_doStep"] == ["0"]
 
 
 def test_huge_steps_are_refused_by_name_and_the_instance_goes_on(plant_fmu, tmp_path):
