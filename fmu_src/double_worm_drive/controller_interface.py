@@ -1,7 +1,9 @@
 """The controller FMU's public parameters, inputs and outputs: names, units, ranges, meanings.
 
 These names are a released interface of ``PositionController.fmu``: keep
-them.  Pure standard library.
+them.  Every entry is a :class:`~.variables.Variable`, the record of both
+FMUs' variables; :data:`VARIABLES` is the FMU in value-reference order.  Pure
+standard library.
 
 ``controller.kind`` 2 is the industrial servo (:mod:`double_worm_drive.control.industrial`).
 Its settings are the parameters ``servo.<setting>`` and ``feedforward.<constant>`` (camel
@@ -17,43 +19,64 @@ from dataclasses import fields
 
 from .control.feedforward import FeedForward
 from .control.industrial import SERVO_MAX_CYCLES, ServoSettings
+from .variables import Variable
 
-#: (name, kind, unit, default, (low, high) or choices, description)
-PARAMETERS = (
-    ("controller.kind", "Integer", "1", 0, (0, 2),
+#: The parameters whose lower bound 0 is exclusive (> 0); the others' bounds are inclusive.
+_STRICT_POSITIVE = ("controller.sampleTime", "controller.torqueLimit", "drive.totalRatio", "pid.tf", "sync.tf",
+                    "motorA.torqueLimit", "motorB.torqueLimit")
+
+
+def _parameter(name, kind, unit, default, rng, description):
+    """A parameter record from (name, type, unit, default, (low, high), meaning)."""
+    lo, hi = rng
+    return Variable(name, kind, default, unit, lo, hi, low_open=name in _STRICT_POSITIVE, description=description,
+                    described_as="unit")
+
+
+def _input(name, unit, description, **extra):
+    return Variable(name, "Real", 0.0, unit, description=description, causality="input", described_as="unit",
+                    **extra)
+
+
+def _output(name, unit, description):
+    return Variable(name, "Real", None, unit, description=description, causality="output", described_as="unit")
+
+
+PARAMETERS: tuple[Variable, ...] = (
+    _parameter("controller.kind", "Integer", "1", 0, (0, 2),
      "0: position PID; 1: P position loop around a PI velocity loop; 2: industrial servo (servo.*, feedforward.*)"),
-    ("controller.sampleTime", "Real", "s", 1e-3, (0.0, None),
+    _parameter("controller.sampleTime", "Real", "s", 1e-3, (0.0, None),
      "Sample time T of the discretisation (kind 2: the servo clock, 62.5e-6 ... 5e-4 s); must equal the "
      "communication step"),
-    ("controller.torqueLimit", "Real", "N.m", 20.0, (0.0, None), "Saturation of the total torque demand u (kinds 0, 1)"),
-    ("controller.antiwindup", "Integer", "1", 0, (0, 1), "0: clamping (conditional integration); 1: back-calculation"),
-    ("pid.kp", "Real", "N.m/rad", 0.0, (0.0, None), "PID proportional gain (kind 0), per rad of table-angle error"),
-    ("pid.ki", "Real", "N.m/(rad.s)", 0.0, (0.0, None), "PID integral gain (kind 0)"),
-    ("pid.kd", "Real", "N.m.s/rad", 0.0, (0.0, None), "PID derivative gain (kind 0)"),
-    ("pid.tf", "Real", "s", 1e-3, (0.0, None), "PID derivative filter time constant (kind 0)"),
-    ("pid.kff", "Real", "N.m.s/rad", 0.0, (0.0, None), "Velocity feed-forward gain on the reference speed (kind 0)"),
-    ("cascade.kv", "Real", "1/s", 0.0, (0.0, None), "Position-loop gain Kv (kind 1)"),
-    ("cascade.kpv", "Real", "N.m.s/rad", 0.0, (0.0, None), "Velocity-loop proportional gain (kind 1), per rad/s at the table"),
-    ("cascade.kiv", "Real", "N.m/rad", 0.0, (0.0, None), "Velocity-loop integral gain (kind 1)"),
-    ("feedback.loop", "Integer", "1", 0, (0, 1), "0: semi-closed (motor encoder / total ratio); 1: fully closed (table encoder)"),
-    ("feedback.motors", "Integer", "1", 1, (1, 2), "Motor encoders used: 1 motor A, 2 the mean of A and B"),
-    ("drive.totalRatio", "Real", "1", 240.0, (0.0, None), "Motor angle per table angle N"),
-    ("encoder.motorCounts", "Integer", "1", 2 ** 20, (1, None), "Motor encoder counts per revolution"),
-    ("encoder.tableCounts", "Integer", "1", 2 ** 26, (1, None), "Table encoder counts per revolution"),
-    ("law.kind", "Integer", "1", 0, (0, 3), "0 single motor; 1 direction split; 2 electrical bias; 3 synchronised pair"),
-    ("law.holdTorque", "Real", "N.m", 0.0, (0.0, None), "Holding torque of laws 1 and 3"),
-    ("law.dragTorque", "Real", "N.m", 0.0, (0.0, None), "Friction feed-forward in the direction of motion (laws 1 and 3)"),
-    ("law.biasTorque", "Real", "N.m", 0.0, (0.0, None), "Electrical bias T_b0 (law 2)"),
-    ("law.fadeTorque", "Real", "N.m", 0.0, (0.0, None), "Bias fades to 0 at |u| = this (law 2; 0: constant bias)"),
-    ("law.fadeSpeed", "Real", "rad/s", 0.0, (0.0, None), "Direction signal fades linearly below this reference speed (0: sign)"),
-    ("sync.kp", "Real", "N.m/rad", 0.0, (0.0, None), "Relative-angle PID of law 3, per rad of (phi_A - phi_B)/N"),
-    ("sync.ki", "Real", "N.m/(rad.s)", 0.0, (0.0, None), "Relative-angle PID integral gain (law 3)"),
-    ("sync.kd", "Real", "N.m.s/rad", 0.0, (0.0, None), "Relative-angle PID derivative gain (law 3)"),
-    ("sync.tf", "Real", "s", 1e-3, (0.0, None), "Relative-angle PID derivative filter (law 3)"),
-    ("reference.source", "Integer", "1", 0, (0, 2), "0: reference inputs; 1: built-in sine; 2: built-in step"),
-    ("reference.amplitude", "Real", "rad", 0.0, (None, None), "Amplitude of the built-in sine or step"),
-    ("reference.frequency", "Real", "Hz", 0.5, (0.0, None), "Frequency of the built-in sine"),
-    ("reference.startTime", "Real", "s", 0.0, (None, None), "Start of the built-in sine or step"),
+    _parameter("controller.torqueLimit", "Real", "N.m", 20.0, (0.0, None), "Saturation of the total torque demand u (kinds 0, 1)"),
+    _parameter("controller.antiwindup", "Integer", "1", 0, (0, 1), "0: clamping (conditional integration); 1: back-calculation"),
+    _parameter("pid.kp", "Real", "N.m/rad", 0.0, (0.0, None), "PID proportional gain (kind 0), per rad of table-angle error"),
+    _parameter("pid.ki", "Real", "N.m/(rad.s)", 0.0, (0.0, None), "PID integral gain (kind 0)"),
+    _parameter("pid.kd", "Real", "N.m.s/rad", 0.0, (0.0, None), "PID derivative gain (kind 0)"),
+    _parameter("pid.tf", "Real", "s", 1e-3, (0.0, None), "PID derivative filter time constant (kind 0)"),
+    _parameter("pid.kff", "Real", "N.m.s/rad", 0.0, (0.0, None), "Velocity feed-forward gain on the reference speed (kind 0)"),
+    _parameter("cascade.kv", "Real", "1/s", 0.0, (0.0, None), "Position-loop gain Kv (kind 1)"),
+    _parameter("cascade.kpv", "Real", "N.m.s/rad", 0.0, (0.0, None), "Velocity-loop proportional gain (kind 1), per rad/s at the table"),
+    _parameter("cascade.kiv", "Real", "N.m/rad", 0.0, (0.0, None), "Velocity-loop integral gain (kind 1)"),
+    _parameter("feedback.loop", "Integer", "1", 0, (0, 1), "0: semi-closed (motor encoder / total ratio); 1: fully closed (table encoder)"),
+    _parameter("feedback.motors", "Integer", "1", 1, (1, 2), "Motor encoders used: 1 motor A, 2 the mean of A and B"),
+    _parameter("drive.totalRatio", "Real", "1", 240.0, (0.0, None), "Motor angle per table angle N"),
+    _parameter("encoder.motorCounts", "Integer", "1", 2 ** 20, (1, None), "Motor encoder counts per revolution"),
+    _parameter("encoder.tableCounts", "Integer", "1", 2 ** 26, (1, None), "Table encoder counts per revolution"),
+    _parameter("law.kind", "Integer", "1", 0, (0, 3), "0 single motor; 1 direction split; 2 electrical bias; 3 synchronised pair"),
+    _parameter("law.holdTorque", "Real", "N.m", 0.0, (0.0, None), "Holding torque of laws 1 and 3"),
+    _parameter("law.dragTorque", "Real", "N.m", 0.0, (0.0, None), "Friction feed-forward in the direction of motion (laws 1 and 3)"),
+    _parameter("law.biasTorque", "Real", "N.m", 0.0, (0.0, None), "Electrical bias T_b0 (law 2)"),
+    _parameter("law.fadeTorque", "Real", "N.m", 0.0, (0.0, None), "Bias fades to 0 at |u| = this (law 2; 0: constant bias)"),
+    _parameter("law.fadeSpeed", "Real", "rad/s", 0.0, (0.0, None), "Direction signal fades linearly below this reference speed (0: sign)"),
+    _parameter("sync.kp", "Real", "N.m/rad", 0.0, (0.0, None), "Relative-angle PID of law 3, per rad of (phi_A - phi_B)/N"),
+    _parameter("sync.ki", "Real", "N.m/(rad.s)", 0.0, (0.0, None), "Relative-angle PID integral gain (law 3)"),
+    _parameter("sync.kd", "Real", "N.m.s/rad", 0.0, (0.0, None), "Relative-angle PID derivative gain (law 3)"),
+    _parameter("sync.tf", "Real", "s", 1e-3, (0.0, None), "Relative-angle PID derivative filter (law 3)"),
+    _parameter("reference.source", "Integer", "1", 0, (0, 2), "0: reference inputs; 1: built-in sine; 2: built-in step"),
+    _parameter("reference.amplitude", "Real", "rad", 0.0, (None, None), "Amplitude of the built-in sine or step"),
+    _parameter("reference.frequency", "Real", "Hz", 0.5, (0.0, None), "Frequency of the built-in sine"),
+    _parameter("reference.startTime", "Real", "s", 0.0, (None, None), "Start of the built-in sine or step"),
 )
 
 #: ServoSettings fields and FeedForward constants that the parameters above already name.
@@ -73,7 +96,7 @@ def _camel(name: str) -> str:
 
 
 def _setting_rows(cls, prefix: str, shared: dict) -> tuple[dict, tuple]:
-    """(field -> parameter name, parameter rows) of a settings dataclass, from its schema."""
+    """(field -> parameter name, parameter records) of a settings dataclass, from its schema."""
     names, rows = dict(shared), []
     defaults = cls()
     for f in fields(cls):
@@ -85,7 +108,7 @@ def _setting_rows(cls, prefix: str, shared: dict) -> tuple[dict, tuple]:
         kind = "Integer" if isinstance(default, int) else "Real"
         rng = _INTEGER_RANGES.get(f.name, (None, None))
         doc = f.metadata["doc"]
-        rows.append((name, kind, f.metadata["unit"], default, rng, f"{doc[:1].upper()}{doc[1:]} (kind 2)"))
+        rows.append(_parameter(name, kind, f.metadata["unit"], default, rng, f"{doc[:1].upper()}{doc[1:]} (kind 2)"))
     return names, tuple(rows)
 
 
@@ -94,9 +117,9 @@ SERVO_NAMES, _SERVO_ROWS = _setting_rows(ServoSettings, "servo", SHARED_SETTINGS
 FEEDFORWARD_NAMES, _FEEDFORWARD_ROWS = _setting_rows(FeedForward, "feedforward", SHARED_FEEDFORWARD)
 #: The industrial servo's parameters.  They follow the outputs in value-reference order, so that the
 #: released variables keep their value references.
-SERVO_PARAMETERS = (
-    ("motorA.torqueLimit", "Real", "N.m", 20.0, (0.0, None), "Peak torque of motor A (kind 2)"),
-    ("motorB.torqueLimit", "Real", "N.m", 20.0, (0.0, None), "Peak torque of motor B (kind 2, double drives)"),
+SERVO_PARAMETERS: tuple[Variable, ...] = (
+    _parameter("motorA.torqueLimit", "Real", "N.m", 20.0, (0.0, None), "Peak torque of motor A (kind 2)"),
+    _parameter("motorB.torqueLimit", "Real", "N.m", 20.0, (0.0, None), "Peak torque of motor B (kind 2, double drives)"),
 ) + _SERVO_ROWS + _FEEDFORWARD_ROWS
 ALL_PARAMETERS = PARAMETERS + SERVO_PARAMETERS
 #: The name a servo setting's refusal gives it (``ServoSettings.validate``'s ``names``; the C twin's table).
@@ -105,17 +128,24 @@ MESSAGE_NAMES = {**SERVO_NAMES, **{f"feedforward.{f}": n for f, n in FEEDFORWARD
 
 def defaults() -> dict:
     """Every parameter's default value, by name."""
-    return {row[0]: row[3] for row in ALL_PARAMETERS}
-STRICT_POSITIVE = {"controller.sampleTime", "controller.torqueLimit", "drive.totalRatio", "pid.tf", "sync.tf",
-                   "motorA.torqueLimit", "motorB.torqueLimit"}
-INPUTS = (("motorA.angle", "rad", "Motor A angle (plant output)"), ("motorB.angle", "rad", "Motor B angle (plant output)"),
-          ("table.angle", "rad", "Table angle (plant output)"),
-          ("reference.angle", "rad", "Table angle set point (reference.source 0)"),
-          ("reference.speed", "rad/s", "Table speed set point (reference.source 0)"))
-OUTPUTS = (("motorA.torque", "N.m", "Motor A torque command"), ("motorB.torque", "N.m", "Motor B torque command"),
-           ("controller.u", "N.m", "Total torque demand after saturation"),
-           ("controller.reference", "rad", "Table angle set point in use"),
-           ("controller.error", "rad", "Set point minus measured table angle"))
+    return {v.name: v.default for v in ALL_PARAMETERS}
+INPUTS: tuple[Variable, ...] = (
+    _input("motorA.angle", "rad", "Motor A angle (plant output)", display_unit="deg"),
+    _input("motorB.angle", "rad", "Motor B angle (plant output)", display_unit="deg"),
+    _input("table.angle", "rad", "Table angle (plant output)", display_unit="deg"),
+    _input("reference.angle", "rad", "Table angle set point (reference.source 0)"),
+    _input("reference.speed", "rad/s", "Table speed set point (reference.source 0)"))
+OUTPUTS: tuple[Variable, ...] = (
+    _output("motorA.torque", "N.m", "Motor A torque command"),
+    _output("motorB.torque", "N.m", "Motor B torque command"),
+    _output("controller.u", "N.m", "Total torque demand after saturation"),
+    _output("controller.reference", "rad", "Table angle set point in use"),
+    _output("controller.error", "rad", "Set point minus measured table angle"))
+#: Every variable of the controller FMU in value-reference order (pythonfmu's registration order, from 0):
+#: the servo's parameters follow the outputs, so that the released variables keep their value references.
+VARIABLES: tuple[Variable, ...] = PARAMETERS + INPUTS + OUTPUTS + SERVO_PARAMETERS
+#: The parameters whose lower bound is exclusive (> 0).
+STRICT_POSITIVE = {v.name for v in ALL_PARAMETERS if v.low_open}
 
 
 def servo_settings(values: dict) -> ServoSettings:
@@ -146,19 +176,18 @@ def servo_parameters(settings: ServoSettings) -> dict:
 
 def validate(values: dict) -> None:
     """Raise ValueError naming the first parameter outside its range (kind 2: and the servo's settings)."""
-    for name, kind, unit, _default, rng, _desc in ALL_PARAMETERS:
+    for var in ALL_PARAMETERS:
+        name, unit, lo, hi = var.name, var.unit, var.low, var.high
         v = values[name]
-        if kind == "Integer":
-            lo, hi = rng
+        if var.kind == "Integer":
             if v != int(v) or (lo is not None and v < lo) or (hi is not None and v > hi):
                 raise ValueError(f"parameter {name} = {v!r} out of range; allowed: integers "
                                  f"{lo if lo is not None else '-inf'} ... {hi if hi is not None else 'inf'}")
         else:
-            lo, hi = rng
-            bad = not math.isfinite(v) or (lo is not None and (v <= lo if name in STRICT_POSITIVE else v < lo)) \
+            bad = not math.isfinite(v) or (lo is not None and (v <= lo if var.low_open else v < lo)) \
                 or (hi is not None and v > hi)
             if bad:
-                allowed = "> 0" if name in STRICT_POSITIVE else (f">= {lo}" if lo is not None else "finite")
+                allowed = "> 0" if var.low_open else (f">= {lo}" if lo is not None else "finite")
                 raise ValueError(f"parameter {name} = {v!r} [{unit}] out of range; allowed: {allowed}")
     if int(values["controller.kind"]) == 2:
         servo_settings(values).validate(MESSAGE_NAMES)

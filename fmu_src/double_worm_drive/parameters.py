@@ -13,95 +13,22 @@ The presets that some of these parameters select live in :mod:`.presets`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+
+from .variables import Variable, value_text
+
+__all__ = ["DEG", "ParamSpec", "PARAMETERS", "SPECS", "defaults", "validate", "value_text"]
 
 DEG = math.pi / 180.0
 
 
-def value_text(value) -> str:
-    """A value in a message, in the one format that the C twins print too.
-
-    Numbers are ``format(x, '.17g')`` (C's ``%.17g``: 17 significant digits,
-    exact for every double; ints print as integers), booleans ``true`` or
-    ``false``, anything else its text in single quotes, unescaped.
-    """
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, float)):
-        return format(value, ".17g")
-    return f"'{value}'"
-
-
-@dataclass(frozen=True)
-class ParamSpec:
-    """One FMI parameter: name, type, unit, default, valid range, meaning.
-
-    ``low_open``/``high_open`` make a bound exclusive.  ``choices`` lists the
-    allowed values of Integer/String parameters.
-    """
-
-    name: str
-    kind: str  # "Real", "Integer", "Boolean", "String"
-    default: object
-    unit: str = ""
-    low: float | None = None
-    high: float | None = None
-    low_open: bool = False
-    high_open: bool = False
-    choices: tuple = ()
-    description: str = ""
-
-    @property
-    def attr(self) -> str:
-        """Python attribute name: dots become underscores."""
-        return self.name.replace(".", "_")
-
-    def range_text(self) -> str:
-        """Human-readable valid range, used in error messages and docs."""
-        if self.choices:
-            return "one of " + ", ".join(repr(c) for c in self.choices)
-        if self.kind == "Boolean":
-            return "true or false"
-        lo = "-inf" if self.low is None else repr(self.low)
-        hi = "inf" if self.high is None else repr(self.high)
-        left = "(" if (self.low is None or self.low_open) else "["
-        right = ")" if (self.high is None or self.high_open) else "]"
-        return f"{left}{lo}, {hi}{right}"
-
-    def rejection(self, value) -> str:
-        """The message that refuses ``value``: name, value and allowed range, each with the unit.
-
-        The native setup (kernel/drive_setup.c) builds the same text from the
-        generated table, byte for byte.
-        """
-        unit = f" {self.unit}" if self.unit else ""
-        return f"parameter {self.name} = {value_text(value)}{unit} is out of range; allowed: {self.range_text()}{unit}"
-
-    def check(self, value) -> None:
-        """Raise ``ValueError`` naming the parameter, its value and the range."""
-        if self.kind == "String":
-            ok = isinstance(value, str) and (not self.choices or value in self.choices)
-        elif self.kind == "Boolean":
-            ok = isinstance(value, bool)
-        else:
-            # numbers only (a bool counts as 0 or 1): a numeric string is refused, not parsed
-            v = float(value) if isinstance(value, (int, float)) else math.nan
-            ok = math.isfinite(v)
-            if ok and self.kind == "Integer":
-                ok = v == int(v)
-            if ok and self.choices:
-                ok = int(v) in self.choices
-            if ok and self.low is not None:
-                ok = v > self.low if self.low_open else v >= self.low
-            if ok and self.high is not None:
-                ok = v < self.high if self.high_open else v <= self.high
-        if not ok:
-            raise ValueError(self.rejection(value))
+#: One FMI parameter: the FMUs' one variable record (:class:`double_worm_drive.variables.Variable`).
+ParamSpec = Variable
 
 
 def _p(name, kind, default, unit="", low=None, high=None, description="", *,
-       low_open=False, high_open=False, choices=()):
-    return ParamSpec(name, kind, default, unit, low, high, low_open, high_open, choices, description)
+       low_open=False, high_open=False, choices=(), display_unit=""):
+    return Variable(name, kind, default, unit, low, high, low_open, high_open, choices, description,
+                    display_unit=display_unit, described_as="unit+range")
 
 
 _POS = dict(low=0.0, low_open=True)  # strictly positive
@@ -132,7 +59,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     _p("table.inertia", "Real", 46.101, "kg.m2", high=1e6,
        description="Inertia I2 of the large gear plus rotary table (and workpiece).", **_POS),
     # --- gear meshes ---------------------------------------------------
-    _p("mesh.backlash", "Real", 188e-6, "m", low=0.0, high=1e-3,
+    _p("mesh.backlash", "Real", 188e-6, "m", low=0.0, high=1e-3, display_unit="um",
        description="Half-gap b of both gear meshes along the line of action (dead band 2b). Default: half "
                    "the minimum normal backlash of ISO/TR 10064-2, j_bn,min = 2/3 (0.06 + 0.0005 a + 0.03 m_n) mm "
                    "= 0.376 mm for the 648 mm centre distance and module 6."),
@@ -186,7 +113,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
        description="Worm-wheel mesh stiffness along the wheel tangent (worm axis).", **_POS),
     _p("worm.meshDampingRatio", "Real", 0.05, "1", low=0.0, high=2.0,
        description="Worm-wheel mesh damping ratio on the mesh's equivalent mass."),
-    _p("worm.backlash", "Real", 0.0, "m", low=0.0, high=1e-3,
+    _p("worm.backlash", "Real", 0.0, "m", low=0.0, high=1e-3, display_unit="um",
        description="Half-gap of the worm-wheel mesh along the wheel tangent."),
     _p("worm.axialMass", "Real", 1.5, "kg", high=1e4, description="Axially moving mass of each worm shaft.", **_POS),
     _p("worm.axialStiffness", "Real", 2e7, "N/m", high=1e11,

@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import math
 
-from pythonfmu import Boolean, Fmi2Slave, Integer, Real, String
-from pythonfmu.enums import Fmi2Status
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from .slave_support import CallSequence, escape, open_state, seal_state
 
@@ -36,9 +36,11 @@ class GuardedSlave(Fmi2Slave):
     """A pythonfmu slave whose FMI calls never raise: the accessors, the call sequence and the state plumbing.
 
     A subclass keeps its parameter values in ``self._values`` and its inputs in
-    ``self._inputs`` (by name), registers its variables with the accessors
-    below, calls :meth:`_start_sequence` at the end of its ``__init__``, and
-    defines ``_forget()``: drop what was built from the parameters.  The
+    ``self._inputs`` (by name), registers its variables, the records of its
+    table (:class:`double_worm_drive.variables.Variable`), with
+    :meth:`_register_all` at the end of its ``__init__``, and defines
+    ``_result_getter(var)`` (the getter of an output or calculated parameter)
+    and ``_forget()`` (drop what was built from the parameters).  The
     serialized state is sealed under the class name (``seal_state``).
     """
 
@@ -51,9 +53,24 @@ class GuardedSlave(Fmi2Slave):
         self._initialized = False
         self._error: str | None = None  # why the parameters do not make a model
 
-    def _start_sequence(self) -> None:
-        """The FMI call sequence starts: every variable is registered."""
+    def _register_all(self, variables) -> None:
+        """Register ``variables`` (records, in value-reference order); then the FMI call sequence starts."""
+        for var in variables:
+            if var.causality == "parameter":
+                getter, setter = self._param_getter(var.name), self._param_setter(var.name)
+            elif var.causality == "input":
+                getter, setter = self._input_getter(var.name), self._input_setter(var.name)
+            else:
+                getter, setter = self._result_getter(var), None
+            self.register_variable(TYPES[var.kind](
+                var.name, causality=Fmi2Causality[var.causality], variability=Fmi2Variability[var.variability],
+                initial=Fmi2Initial[var.initial] if var.initial else None, description=var.fmi_description(),
+                getter=getter, setter=setter))
         self._calls = CallSequence()
+
+    def _result_getter(self, var):
+        """The getter of output or calculated parameter ``var`` (a record)."""
+        raise NotImplementedError(f"{type(self).__name__} has no getter for {var.name}")
 
     def _forget(self) -> None:
         """Drop what was built from the parameters (a parameter changed); the subclass's model."""

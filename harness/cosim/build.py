@@ -36,12 +36,15 @@ import sys
 import tempfile
 import zipfile
 from pathlib import Path
+from typing import Sequence
 from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
 import double_worm_drive
+from double_worm_drive import controller_interface, signals
 from double_worm_drive.parameters import PARAMETERS
 from double_worm_drive.signals import CALCULATED, INPUTS, OUTPUTS
+from double_worm_drive.variables import DISPLAY_UNITS, UNITS, Variable
 
 from harness.cosim.dependencies import ALL_PARAMETERS, initial_dependencies, output_dependencies
 from harness.servo.defaults import control_step
@@ -53,43 +56,6 @@ SLAVES = PHYSICS_PACKAGE / "slaves"
 #: Default output folder, relative to the working directory.
 DEFAULT_OUT = Path("dist")
 
-#: SI base-unit exponents of every unit the FMUs use (FMI 2.0 section 2.2.2).
-UNITS = {
-    "1": {},
-    "s": {"s": 1},
-    "m": {"m": 1},
-    "kg": {"kg": 1},
-    "rad": {"rad": 1},
-    "rad/s": {"rad": 1, "s": -1},
-    "m/s": {"m": 1, "s": -1},
-    "N": {"kg": 1, "m": 1, "s": -2},
-    "N/m": {"kg": 1, "s": -2},
-    "N.s/m": {"kg": 1, "s": -1},
-    "N.m": {"kg": 1, "m": 2, "s": -2},
-    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
-    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
-    "kg.m2": {"kg": 1, "m": 2},
-    "J": {"kg": 1, "m": 2, "s": -2},
-    "1/s": {"s": -1},
-    "Hz": {"s": -1},
-    "N.m/(rad.s)": {"kg": 1, "m": 2, "s": -3, "rad": -1},
-    "m/rad": {"m": 1, "rad": -1},
-}
-
-#: Display units (FMI 2.0 section 2.2.2: value_display = factor * value + offset) offered per unit:
-#: the angles rotary-table users read, micrometres for gaps and transmission errors.
-DISPLAY_UNITS = {
-    "rad": {"deg": 180.0 / 3.141592653589793, "arcsec": 648000.0 / 3.141592653589793},
-    "m": {"um": 1e6, "mm": 1e3},
-    "rad/s": {"deg/s": 180.0 / 3.141592653589793, "rpm": 60.0 / (2.0 * 3.141592653589793)},
-}
-#: The display unit a variable shows by default, by name.
-DISPLAY_UNIT_OF = {
-    "table.angle": "deg", "motorA.angle": "deg", "motorB.angle": "deg", "drive.te": "arcsec",
-    "meshA.te": "um", "meshB.te": "um", "mesh.backlash": "um", "worm.backlash": "um",
-    "table.speed": "rpm", "motorA.speed": "rpm", "motorB.speed": "rpm",
-}
-
 #: The SSP's closed loop: drive and loop of harness.servo.drives, built-in reference, stop time [s].
 LOOP_DRIVE = ("double", "semi")
 #: The controller FMU runs the industrial servo (controller.kind 2), the harness's default, at its servo clock:
@@ -100,35 +66,18 @@ LOOP_REFERENCE = {"source": 1, "amplitude": 0.00872664625997165, "frequency": 0.
 LOOP_STOP = 1.0
 
 
-def _variable_meta() -> dict[str, dict]:
-    """Unit, min and max of every variable of the plant FMU, by name."""
-    meta: dict[str, dict] = {}
-    for spec in PARAMETERS:
-        entry: dict = {"unit": spec.unit or "1"}
-        if spec.kind in ("Real", "Integer"):
-            lo = min(spec.choices) if spec.choices else spec.low
-            hi = max(spec.choices) if spec.choices else spec.high
-            if lo is not None:
-                entry["min"] = lo
-            if hi is not None:
-                entry["max"] = hi
-        meta[spec.name] = entry
-    for sig in INPUTS + OUTPUTS + CALCULATED:
-        entry = {"unit": sig.unit or "1"}
-        if sig.name.endswith(".contact"):
-            entry.update(min=-1, max=1)
-        meta[sig.name] = entry
-    return meta
-
-
-def patch_model_description(xml_bytes: bytes, meta: dict[str, dict],
+def patch_model_description(xml_bytes: bytes, variables: Sequence[Variable],
                             default_experiment: dict | None = None) -> bytes:
     """Add units, ranges, InitialUnknowns, dependencies and a DefaultExperiment to a modelDescription.
+
+    Unit, display unit, min and max of each variable come from its record in
+    ``variables`` (:class:`double_worm_drive.variables.Variable`, by name).
 
     ``dependencies`` on every ``Outputs/Unknown`` and ``InitialUnknowns/Unknown``
     come from the one table of :mod:`harness.cosim.dependencies`, by the
     modelName (``DoubleWormDrive`` or ``PositionController``).
     """
+    by_name = {v.name: v for v in variables}
     root = ET.fromstring(xml_bytes)
     model = root.get("modelName")
     used_units = set()
@@ -140,21 +89,20 @@ def patch_model_description(xml_bytes: bytes, meta: dict[str, dict],
         index_of[name] = index
         if sv.get("causality") == "parameter":
             parameters.append(index)
-        info = meta.get(name, {})
+        var = by_name.get(name)
         type_node = sv[0]
         if type_node.tag == "Real":
-            unit = info.get("unit")
-            if unit is None:
+            if var is None:
                 raise KeyError(f"no unit declared for Real variable {name}")
-            type_node.set("unit", unit)
-            used_units.add(unit)
-            if name in DISPLAY_UNIT_OF and DISPLAY_UNIT_OF[name] in DISPLAY_UNITS.get(unit, {}):
-                type_node.set("displayUnit", DISPLAY_UNIT_OF[name])
-        if type_node.tag in ("Real", "Integer"):
+            type_node.set("unit", var.fmi_unit)
+            used_units.add(var.fmi_unit)
+            if var.display_unit:
+                type_node.set("displayUnit", var.display_unit)
+        if type_node.tag in ("Real", "Integer") and var is not None:
             fmt = (lambda v: f"{v:.16g}") if type_node.tag == "Real" else (lambda v: str(int(v)))
-            for key in ("min", "max"):
-                if key in info:
-                    type_node.set(key, fmt(info[key]))
+            for key, bound in zip(("min", "max"), var.bounds()):
+                if bound is not None:
+                    type_node.set(key, fmt(bound))
         causality = sv.get("causality")
         if causality == "calculatedParameter" or (causality == "output" and sv.get("initial") != "exact"):
             initial_unknowns.append((index, name, causality))
@@ -302,7 +250,7 @@ def build_plant(out_dir: Path, package: Path = PHYSICS_PACKAGE) -> Path:
         doc = _documentation_folder(Path(tmp) / "documentation")
         raw = _build_pythonfmu(Path(package) / "slaves" / "DoubleWormDrive.py", Path(tmp), Path(package), doc,
                                compile_kernel=True, canGetAndSetFMUstate=True, canSerializeFMUstate=True)
-        return _patched_copy(raw, out_dir / "DoubleWormDrive.fmu", _variable_meta(),
+        return _patched_copy(raw, out_dir / "DoubleWormDrive.fmu", signals.VARIABLES,
                              default_experiment=DEFAULT_EXPERIMENT)
 
 
@@ -320,7 +268,8 @@ RUNTIME_INIT = (b'"""pythonfmu runtime shipped with this FMU (its build-time mod
                 b"from .variables import Boolean, Integer, Real, String\n")
 
 
-def _patched_copy(raw: Path, target: Path, meta: dict, default_experiment: dict | None = None) -> Path:
+def _patched_copy(raw: Path, target: Path, variables: Sequence[Variable],
+                  default_experiment: dict | None = None) -> Path:
     """Copy the pythonfmu archive ``raw`` to ``target``: modelDescription patched, build-time files left out.
 
     Refuses to overwrite a native FMU at ``target`` (each FMU has one place: dist/ and dist/native/).
@@ -335,27 +284,11 @@ def _patched_copy(raw: Path, target: Path, meta: dict, default_experiment: dict 
                 continue
             data = src.read(item.filename)
             if item.filename == "modelDescription.xml":
-                data = patch_model_description(data, meta, default_experiment)
+                data = patch_model_description(data, variables, default_experiment)
             elif item.filename == "resources/pythonfmu/__init__.py":
                 data = RUNTIME_INIT
             dst.writestr(item.filename, data)
     return target
-
-
-def _controller_meta() -> dict[str, dict]:
-    from double_worm_drive.controller_interface import ALL_PARAMETERS as C_PAR, INPUTS as C_IN, OUTPUTS as C_OUT
-
-    meta: dict[str, dict] = {}
-    for name, kind, unit, _default, (lo, hi), _desc in C_PAR:
-        entry: dict = {"unit": unit}
-        if lo is not None:
-            entry["min"] = lo
-        if hi is not None:
-            entry["max"] = hi
-        meta[name] = entry
-    for name, unit, _desc in C_IN + C_OUT:
-        meta[name] = {"unit": unit}
-    return meta
 
 
 def build_controller(out_dir: Path, package: Path = PHYSICS_PACKAGE) -> Path:
@@ -364,7 +297,7 @@ def build_controller(out_dir: Path, package: Path = PHYSICS_PACKAGE) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="pc_build_") as tmp:
         raw = _build_pythonfmu(Path(package) / "slaves" / "PositionController.py", Path(tmp), Path(package))
-        return _patched_copy(raw, out_dir / "PositionController.fmu", _controller_meta())
+        return _patched_copy(raw, out_dir / "PositionController.fmu", controller_interface.VARIABLES)
 
 
 def loop_configuration():

@@ -305,23 +305,10 @@ def _c_comment(text: str) -> str:
 
 
 def controller_variables() -> list[dict]:
-    """The controller FMU's variables in value-reference order (pythonfmu's registration order from 0)."""
-    rows = []
-
-    def parameters(table):
-        for name, kind, unit, default, (lo, hi), desc in table:
-            rows.append(dict(name=name, type=kind, causality="parameter", variability="fixed", unit=unit,
-                             start=default, min=lo, max=hi, exclusive=name in ci.STRICT_POSITIVE,
-                             description=f"[{unit}] {desc}"))
-
-    parameters(ci.PARAMETERS)
-    for name, unit, desc in ci.INPUTS:
-        rows.append(dict(name=name, type="Real", causality="input", variability="continuous", unit=unit, start=0.0,
-                         min=None, max=None, exclusive=False, description=f"[{unit}] {desc}"))
-    for name, unit, desc in ci.OUTPUTS:
-        rows.append(dict(name=name, type="Real", causality="output", variability="continuous", unit=unit, start=None,
-                         min=None, max=None, exclusive=False, description=f"[{unit}] {desc}"))
-    parameters(ci.SERVO_PARAMETERS)  # after the outputs, as the pythonfmu slave registers them
+    """The controller FMU's variables in value-reference order (``controller_interface.VARIABLES``), as rows."""
+    rows = [dict(name=v.name, type=v.kind, causality=v.causality, variability=v.variability, unit=v.unit,
+                 start=v.default, min=v.low, max=v.high, exclusive=v.low_open, description=v.fmi_description())
+            for v in ci.VARIABLES]
     for vr, row in enumerate(rows):
         row["vr"] = vr
         row["field"] = row["name"].replace(".", "_")
@@ -392,16 +379,6 @@ def _slave_attributes(path: Path) -> dict[str, str]:
     return {}
 
 
-def _controller_meta() -> dict[str, dict]:
-    """Unit, min and max by variable name, for :func:`harness.cosim.build.patch_model_description`."""
-    meta = {}
-    for r in controller_variables():
-        entry = {"unit": r["unit"]}
-        entry.update({k: r[k] for k in ("min", "max") if r[k] is not None})
-        meta[r["name"]] = entry
-    return meta
-
-
 def controller_model_description() -> str:
     """modelDescription.xml of the native controller with guid :data:`GUID_PLACEHOLDER` (SourceFiles: the builder)."""
     attrs = _slave_attributes(CONTROLLER_SLAVE)
@@ -428,7 +405,7 @@ def controller_model_description() -> str:
     out = ET.SubElement(structure, "Outputs")
     for index in outputs:
         ET.SubElement(out, "Unknown", index=str(index))
-    patched = patch_model_description(ET.tostring(root, encoding="UTF-8"), _controller_meta())
+    patched = patch_model_description(ET.tostring(root, encoding="UTF-8"), ci.VARIABLES)
     return patched.decode("utf-8")
 
 

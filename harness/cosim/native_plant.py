@@ -45,13 +45,12 @@ from xml.etree import ElementTree as ET
 import double_worm_drive
 from double_worm_drive.kernel import generate, generate_setup
 from double_worm_drive.parameters import PARAMETERS
-from double_worm_drive.signals import CALCULATED, INPUTS, OUTPUTS
+from double_worm_drive.signals import CALCULATED, INPUTS, OUTPUTS, VARIABLES
 
 from harness.cosim.build import (
     DEFAULT_EXPERIMENT,
     LOOP_REFERENCE,
     LOOP_STOP,
-    _variable_meta,
     loop_configuration,
     patch_model_description,
 )
@@ -101,6 +100,10 @@ _ENUM = {"Real": "FS_REAL", "Integer": "FS_INTEGER", "Boolean": "FS_BOOLEAN", "S
          "discrete": "FS_DISCRETE"}
 
 
+#: The plant's variable records by name.
+SPECS_BY_NAME = {v.name: v for v in VARIABLES}
+
+
 # --- variables -----------------------------------------------------------------------------------
 
 def plant_variables() -> list[dict]:
@@ -131,11 +134,10 @@ def plant_variables() -> list[dict]:
                      "initial": "calculated", "start": None,
                      "index": "DRIVE_CALC_" + generate.macro_name(sig.name) if sig.name in numeric else None,
                      "description": sig.description})
-    meta = _variable_meta()
     for vr, row in enumerate(rows):
         row["vr"] = vr
         row["field"] = row["name"].replace(".", "_")
-        row["unit"] = meta[row["name"]]["unit"] if row["type"] == "Real" else None
+        row["unit"] = SPECS_BY_NAME[row["name"]].fmi_unit if row["type"] == "Real" else None
         if not re.fullmatch(r"[A-Za-z_]\w*", row["field"]):
             raise ValueError(f"variable name {row['name']!r} gives no C identifier")
     if len({r["field"] for r in rows}) != len(rows):
@@ -255,7 +257,7 @@ def plant_model_description() -> str:
     out = ET.SubElement(structure, "Outputs")
     for index in outputs:
         ET.SubElement(out, "Unknown", index=str(index))
-    return patch_model_description(ET.tostring(root, encoding="UTF-8"), _variable_meta()).decode("utf-8")
+    return patch_model_description(ET.tostring(root, encoding="UTF-8"), VARIABLES).decode("utf-8")
 
 
 def plant_documentation() -> str:

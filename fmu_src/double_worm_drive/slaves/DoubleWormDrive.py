@@ -43,13 +43,13 @@ from __future__ import annotations
 
 import math
 
-from pythonfmu import Fmi2Causality, Fmi2Variability, Integer, Real
-from pythonfmu.enums import Fmi2Initial, Fmi2Status
+from pythonfmu import Fmi2Causality, Integer, Real
+from pythonfmu.enums import Fmi2Status
 
-from double_worm_drive.signals import CALCULATED, INPUTS, OUTPUTS, calculated_values
+from double_worm_drive.signals import INPUTS, VARIABLES, calculated_values
 from double_worm_drive.model import DivergenceError, DriveModel
-from double_worm_drive.parameters import PARAMETERS, defaults, value_text
-from double_worm_drive.slave_base import TYPES as _TYPES, GuardedSlave
+from double_worm_drive.parameters import defaults, value_text
+from double_worm_drive.slave_base import GuardedSlave
 from double_worm_drive.slave_support import INSTANTIATED, TERMINATED, CallSequence
 
 
@@ -73,32 +73,11 @@ class DoubleWormDrive(GuardedSlave):
         #: why this instance refuses every step (an instantiation pythonfmu accepted but FMI does not)
         self._refused = None if kwargs.get("instance_name") else (
             "fmi2Instantiate: the instance name is empty; every doStep of this instance is refused")
-        for spec in PARAMETERS:
-            self.register_variable(_TYPES[spec.kind](
-                spec.name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-                description=f"[{spec.unit or '1'}] {spec.description} Range {spec.range_text()}.",
-                getter=self._param_getter(spec.name), setter=self._param_setter(spec.name)))
-        for sig in INPUTS:
-            self.register_variable(Real(
-                sig.name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
-                description=sig.description, getter=self._input_getter(sig.name),
-                setter=self._input_setter(sig.name)))
-        for sig in OUTPUTS:
-            self.register_variable(_TYPES[sig.kind](
-                sig.name, causality=Fmi2Causality.output,
-                variability=Fmi2Variability.continuous if sig.kind == "Real" else Fmi2Variability.discrete,
-                initial=Fmi2Initial.calculated, description=sig.description,
-                getter=self._output_getter(sig.name)))
-        for sig in CALCULATED:
-            self.register_variable(_TYPES[sig.kind](
-                sig.name, causality=Fmi2Causality.calculatedParameter, variability=Fmi2Variability.fixed,
-                initial=Fmi2Initial.calculated, description=sig.description,
-                getter=self._calculated_getter(sig.name)))
+        self._register_all(VARIABLES)
         self._output_names = {var.value_reference: var.name for var in self.vars.values()
                               if isinstance(var, Real) and var.causality == Fmi2Causality.output}
         self._contact_names = {var.value_reference: var.name for var in self.vars.values()
                                if isinstance(var, Integer) and var.causality == Fmi2Causality.output}
-        self._start_sequence()
 
     def _forget(self):
         self._model = None
@@ -123,22 +102,13 @@ class DoubleWormDrive(GuardedSlave):
         return self._get(vrs, "Integer")
 
     # --- variable accessors -------------------------------------------------
-    def _output_getter(self, name):
-        kind = next(s.kind for s in OUTPUTS if s.name == name)
+    def _result_getter(self, var):
+        name, missing = var.name, (math.nan if var.kind == "Real" else 0 if var.causality == "output" else False)
 
         def getter():
             if self._ensure_model() is None:
-                return math.nan if kind == "Real" else 0
-            return self._outputs[name]
-        return getter
-
-    def _calculated_getter(self, name):
-        kind = next(s.kind for s in CALCULATED if s.name == name)
-
-        def getter():
-            if self._ensure_model() is None:
-                return math.nan if kind == "Real" else False
-            return self._calculated[name]
+                return missing
+            return (self._outputs if var.causality == "output" else self._calculated)[name]
         return getter
 
     # --- helpers ------------------------------------------------------------

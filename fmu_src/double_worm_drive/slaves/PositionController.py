@@ -25,11 +25,10 @@ from __future__ import annotations
 
 import math
 
-from pythonfmu import Fmi2Causality, Fmi2Variability, Integer, Real
-from pythonfmu.enums import Fmi2Initial, Fmi2Status
+from pythonfmu.enums import Fmi2Status
 
 from double_worm_drive.control.axis import axis_for
-from double_worm_drive.controller_interface import INPUTS, OUTPUTS, PARAMETERS, SERVO_PARAMETERS, defaults
+from double_worm_drive.controller_interface import INPUTS, OUTPUTS, VARIABLES, defaults
 from double_worm_drive.slave_base import GuardedSlave
 from double_worm_drive.slave_support import CallSequence
 
@@ -50,28 +49,11 @@ class PositionController(GuardedSlave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._values = defaults()
-        self._inputs = {name: 0.0 for name, _u, _d in INPUTS}
+        self._inputs = {v.name: 0.0 for v in INPUTS}
         self._ctrl = None
         self._time = 0.0
         self._out = (0.0,) * len(OUTPUTS)
-        self._register_parameters(PARAMETERS)
-        for name, unit, desc in INPUTS:
-            self.register_variable(Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
-                                        description=f"[{unit}] {desc}", getter=self._input_getter(name),
-                                        setter=self._input_setter(name)))
-        for index, (name, unit, desc) in enumerate(OUTPUTS):
-            self.register_variable(Real(name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
-                                        initial=Fmi2Initial.calculated, description=f"[{unit}] {desc}",
-                                        getter=self._output_getter(index)))
-        self._register_parameters(SERVO_PARAMETERS)  # after the outputs: the released value references stay
-        self._start_sequence()
-
-    def _register_parameters(self, rows) -> None:
-        for name, kind, unit, _default, _rng, desc in rows:
-            cls = Integer if kind == "Integer" else Real
-            self.register_variable(cls(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-                                       description=f"[{unit}] {desc}", getter=self._param_getter(name),
-                                       setter=self._param_setter(name)))
+        self._register_all(VARIABLES)
 
     def _forget(self):
         self._ctrl = None
@@ -91,7 +73,9 @@ class PositionController(GuardedSlave):
         self._calls, self._fault = sequence, None
 
     # --- variable accessors -------------------------------------------------
-    def _output_getter(self, index):
+    def _result_getter(self, var):
+        index = OUTPUTS.index(var)
+
         def getter():
             if not self._ensure():
                 return math.nan

@@ -152,7 +152,7 @@ def controller_spec(steps: int = 400) -> dict:
     motor_a = [config.total_ratio * a + 1e-3 * math.sin(0.37 * k) for k, a in enumerate(table)]
     motor_b = [config.total_ratio * a - 1e-3 * math.cos(0.23 * k) for k, a in enumerate(table)]
     return {"parameters": parameters(config, LOOP_REFERENCE), "step": step, "steps": steps,
-            "outputs": [name for name, _unit, _desc in OUTPUTS],
+            "outputs": [v.name for v in OUTPUTS],
             "inputs": {"motorA.angle": motor_a, "motorB.angle": motor_b, "table.angle": table}}
 
 

@@ -69,8 +69,8 @@ def test_the_rule_catches_the_old_controller_name():
     from harness.cosim.controller_fmu import CONTROLLER_COMPONENT
     from double_worm_drive.controller_interface import PARAMETERS
 
-    assert "controller" in {p[0].split(".")[0] for p in PARAMETERS}  # why "controller" was wrong
-    assert CONTROLLER_COMPONENT not in {p[0].split(".")[0] for p in PARAMETERS}
+    assert "controller" in {p.name.split(".")[0] for p in PARAMETERS}  # why "controller" was wrong
+    assert CONTROLLER_COMPONENT not in {p.name.split(".")[0] for p in PARAMETERS}
 
 
 def test_omsimulator_annotation_asks_for_a_fixed_step_master_at_the_sample_time(ssp):
