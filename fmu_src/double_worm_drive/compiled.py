@@ -4,7 +4,7 @@ The kernel is a line-for-line C translation of :mod:`.friction`,
 :mod:`.elements`, :mod:`.equations` and :mod:`.integrator` and gives the
 same results bit for bit (tests/double_worm_drive/test_claim_kernel_equality.py).
 
-* :func:`build_kernel` (build time, in :mod:`.kernel.toolchain`) generates
+* :func:`build_kernel` (build time, in ``harness.fmu_build.toolchain``) generates
   the headers into a build directory, copies the C sources there and
   compiles a shared library with the system C compiler;
 * :func:`load_kernel` loads it as a :class:`KernelLibrary`, which checks that
@@ -15,7 +15,7 @@ same results bit for bit (tests/double_worm_drive/test_claim_kernel_equality.py)
 
 This module is what an FMU runs: it imports no build-time code.  The
 generator (:mod:`.kernel.generate`) and the compiler driver
-(:mod:`.kernel.toolchain`, which holds :func:`build_kernel`,
+(``harness.fmu_build.toolchain``, which holds :func:`build_kernel`,
 :func:`compile_library`, :data:`KERNEL_CFLAGS` and :class:`KernelBuildError`)
 are imported only when one of those names is used, which no FMU does.
 Standard library only (ctypes).
@@ -82,13 +82,14 @@ def library_filename() -> str:
     return shared_library_name("drive_kernel")
 
 
-#: Build-time names kept importable from here; :func:`__getattr__` loads them from .kernel.toolchain on use.
+#: Build-time names kept importable from here (the kernel-equality tests import them); :func:`__getattr__` loads
+#: them on use from the build tooling, ``harness.fmu_build.toolchain``, which no FMU ships or imports.
 _BUILD_TIME = ("KERNEL_CFLAGS", "KernelBuildError", "build_kernel", "compile_library")
 
 
 def __getattr__(name: str):
     if name in _BUILD_TIME:
-        from .kernel import toolchain
+        from harness.fmu_build import toolchain
 
         return getattr(toolchain, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

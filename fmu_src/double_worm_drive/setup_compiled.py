@@ -26,7 +26,6 @@ from pathlib import Path
 
 from .compiled import KERNEL_DIR, KERNEL_SOURCES, DriveConstantsStruct, KernelLoadError, shared_library_name
 from .kernel import generate, generate_setup
-from .kernel.toolchain import compile_library
 
 __all__ = ["SETUP_SOURCES", "CompiledSetup", "build_setup", "setup_library_filename"]
 
@@ -55,6 +54,8 @@ def build_setup(out_dir: Path) -> Path:
     generate_setup.write_setup_headers(out_dir)
     for name in KERNEL_SOURCES + SETUP_SOURCES:
         shutil.copyfile(KERNEL_DIR / name, out_dir / name)
+    from harness.fmu_build.toolchain import compile_library
+
     return compile_library(out_dir / setup_library_filename(),
                            [out_dir / "drive_setup.c", out_dir / "drive_kernel.c"], "the drive setup")
 

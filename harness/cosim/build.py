@@ -37,24 +37,21 @@ import tempfile
 import zipfile
 from pathlib import Path
 from typing import Sequence
-from xml.dom.minidom import parseString
-from xml.etree import ElementTree as ET
 
 import double_worm_drive
 from double_worm_drive import controller_interface, signals
 from double_worm_drive.parameters import PARAMETERS
 from double_worm_drive.signals import CALCULATED, INPUTS, OUTPUTS
-from double_worm_drive.variables import DISPLAY_UNITS, UNITS, Variable
+from double_worm_drive.variables import Variable
 
-from harness.cosim.dependencies import ALL_PARAMETERS, initial_dependencies, output_dependencies
+from harness.fmu_build.model_description import patch_model_description
+from harness.fmu_build.places import DEFAULT_OUT, refuse_other_kind
 from harness.servo.defaults import control_step
 
 #: The installed physics package, the source of every FMU.
 PHYSICS_PACKAGE = Path(double_worm_drive.__file__).resolve().parent
 #: The FMU slave scripts, shipped with the package as data.
 SLAVES = PHYSICS_PACKAGE / "slaves"
-#: Default output folder, relative to the working directory.
-DEFAULT_OUT = Path("dist")
 
 #: The SSP's closed loop: drive and loop of harness.servo.drives, built-in reference, stop time [s].
 LOOP_DRIVE = ("double", "semi")
@@ -64,81 +61,6 @@ LOOP_CONTROLLER = "industrial"
 LOOP_STEP = control_step(LOOP_CONTROLLER)
 LOOP_REFERENCE = {"source": 1, "amplitude": 0.00872664625997165, "frequency": 0.5, "startTime": 0.0}  # 0.5 deg
 LOOP_STOP = 1.0
-
-
-def patch_model_description(xml_bytes: bytes, variables: Sequence[Variable],
-                            default_experiment: dict | None = None) -> bytes:
-    """Add units, ranges, InitialUnknowns, dependencies and a DefaultExperiment to a modelDescription.
-
-    Unit, display unit, min and max of each variable come from its record in
-    ``variables`` (:class:`double_worm_drive.variables.Variable`, by name).
-
-    ``dependencies`` on every ``Outputs/Unknown`` and ``InitialUnknowns/Unknown``
-    come from the one table of :mod:`harness.cosim.dependencies`, by the
-    modelName (``DoubleWormDrive`` or ``PositionController``).
-    """
-    by_name = {v.name: v for v in variables}
-    root = ET.fromstring(xml_bytes)
-    model = root.get("modelName")
-    used_units = set()
-    variables = root.find("ModelVariables")
-    initial_unknowns = []
-    index_of, parameters = {}, []
-    for index, sv in enumerate(variables.findall("ScalarVariable"), start=1):
-        name = sv.get("name")
-        index_of[name] = index
-        if sv.get("causality") == "parameter":
-            parameters.append(index)
-        var = by_name.get(name)
-        type_node = sv[0]
-        if type_node.tag == "Real":
-            if var is None:
-                raise KeyError(f"no unit declared for Real variable {name}")
-            type_node.set("unit", var.fmi_unit)
-            used_units.add(var.fmi_unit)
-            if var.display_unit:
-                type_node.set("displayUnit", var.display_unit)
-        if type_node.tag in ("Real", "Integer") and var is not None:
-            fmt = (lambda v: f"{v:.16g}") if type_node.tag == "Real" else (lambda v: str(int(v)))
-            for key, bound in zip(("min", "max"), var.bounds()):
-                if bound is not None:
-                    type_node.set(key, fmt(bound))
-        causality = sv.get("causality")
-        if causality == "calculatedParameter" or (causality == "output" and sv.get("initial") != "exact"):
-            initial_unknowns.append((index, name, causality))
-
-    unit_defs = ET.Element("UnitDefinitions")
-    for unit in sorted(used_units):
-        u = ET.SubElement(unit_defs, "Unit", name=unit)
-        ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in UNITS[unit].items()})
-        for display, factor in DISPLAY_UNITS.get(unit, {}).items():
-            ET.SubElement(u, "DisplayUnit", name=display, factor=f"{factor:.17g}")
-    cosim = root.find("CoSimulation")
-    root.insert(list(root).index(cosim) + 1, unit_defs)
-    if default_experiment is not None:
-        for old in root.findall("DefaultExperiment"):
-            root.remove(old)
-        # FMI 2.0 order: ..., UnitDefinitions, TypeDefinitions, LogCategories, DefaultExperiment, ...
-        anchor = next((n for n in ("LogCategories", "TypeDefinitions", "UnitDefinitions") if root.find(n) is not None))
-        root.insert(list(root).index(root.find(anchor)) + 1, ET.Element("DefaultExperiment", default_experiment))
-
-    structure = root.find("ModelStructure")
-    names = {index: name for name, index in index_of.items()}
-
-    def indices(deps) -> str:
-        found = parameters if deps == ALL_PARAMETERS else sorted(index_of[d] for d in deps)
-        return " ".join(map(str, found))
-
-    for unknown in structure.find("Outputs"):
-        unknown.set("dependencies", indices(output_dependencies(model, names[int(unknown.get("index"))])))
-    for old in structure.findall("InitialUnknowns"):
-        structure.remove(old)
-    if initial_unknowns:
-        node = ET.SubElement(structure, "InitialUnknowns")
-        for index, name, causality in initial_unknowns:
-            ET.SubElement(node, "Unknown", index=str(index),
-                          dependencies=indices(initial_dependencies(model, name, causality)))
-    return parseString(ET.tostring(root, encoding="UTF-8")).toprettyxml(encoding="UTF-8")
 
 
 def _documentation_folder(target: Path) -> Path:
@@ -169,8 +91,7 @@ def _documentation_folder(target: Path) -> Path:
 #: Build-time files of the physics package, which no FMU ships: the header generators, the compiler
 #: driver and the native setup's test binding and sources.  The FMU runs only what it ships, so it
 #: cannot import them (tests/harness/cosim/test_claim_self_contained.py).
-BUILD_TIME_FILES = (Path("kernel/generate.py"), Path("kernel/generate_setup.py"), Path("kernel/toolchain.py"),
-                    Path("setup_compiled.py"), Path("kernel/drive_setup.c"), Path("kernel/drive_setup.h"))
+BUILD_TIME_FILES = (Path("kernel/generate.py"), Path("kernel/generate_setup.py"), Path("setup_compiled.py"), Path("kernel/drive_setup.c"), Path("kernel/drive_setup.h"))
 
 
 def _shipped_files(package: Path) -> list[Path]:
@@ -199,7 +120,7 @@ def _compile_kernel(target: Path) -> Path | None:
     from.  Without a C compiler the FMU still works: ``solver.kernel = 'auto'``
     then steps with the Python kernel and logs why.
     """
-    from double_worm_drive.kernel.toolchain import KernelBuildError, build_kernel
+    from harness.fmu_build.toolchain import KernelBuildError, build_kernel
 
     try:
         return build_kernel(target)
@@ -274,8 +195,6 @@ def _patched_copy(raw: Path, target: Path, variables: Sequence[Variable],
 
     Refuses to overwrite a native FMU at ``target`` (each FMU has one place: dist/ and dist/native/).
     """
-    from harness.cosim.native_build import refuse_other_kind
-
     refuse_other_kind(target, "pythonfmu")
     with zipfile.ZipFile(raw) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
         for item in src.infolist():

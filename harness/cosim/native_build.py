@@ -47,15 +47,16 @@ import uuid
 import zipfile
 from pathlib import Path
 from typing import Mapping, Sequence
-from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
 import double_worm_drive
 from double_worm_drive import controller_interface as ci
-from double_worm_drive.kernel import toolchain
-from double_worm_drive.kernel.toolchain import WIN64_CC, win64_compiler  # noqa: F401 - this module's API too
+from harness.fmu_build import toolchain
+from harness.fmu_build.codegen import c_comment as _c_comment, c_string as _c_string
+from harness.fmu_build.toolchain import WIN64_CC, win64_compiler  # noqa: F401 - this module's API too
 
-from harness.cosim.build import patch_model_description
+from harness.fmu_build.model_description import patch_model_description, with_source_files
+from harness.fmu_build.places import DEFAULT_NATIVE_OUT, fmu_kind, refuse_other_kind  # noqa: F401 - this module's API too
 
 #: The C sources of the native FMUs (plumbing and models).
 NATIVE_SOURCES = Path(double_worm_drive.__file__).resolve().parent / "native"
@@ -72,8 +73,6 @@ PLATFORM = "linux64"
 #: symbol table is stripped (-s).
 WIN64_CFLAGS = ("-O2", "-shared", "-std=c99", "-ffp-contract=off", "-Wall", "-Wextra", "-DDRIVE_API=",
                 "-static-libgcc", "-s")
-#: Where ``python -m harness build`` writes the native FMUs (the pythonfmu ones go in ``dist/``).
-DEFAULT_NATIVE_OUT = Path("dist") / "native"
 #: The pythonfmu slave whose description, author, version and license the native controller repeats.
 CONTROLLER_SLAVE = Path(double_worm_drive.__file__).resolve().parent / "slaves" / "PositionController.py"
 CONTROLLER_HEADER = "position_controller_variables.h"
@@ -132,53 +131,12 @@ def compile_shared_library(sources: Sequence[Path], output: Path, include_dirs: 
     """Compile ``sources`` into the shared library ``output`` with :data:`CFLAGS`, the FMI headers and -lm.
 
     ``platform="win64"`` cross-compiles a DLL with :data:`WIN64_CC` and :data:`WIN64_CFLAGS`.  The
-    compiler is found and run by :func:`double_worm_drive.kernel.toolchain.compile_shared`; its
+    compiler is found and run by :func:`harness.fmu_build.toolchain.compile_shared`; its
     errors are ``RuntimeError`` subclasses (``CompilerNotFound`` says "not found").
     """
     flags = WIN64_CFLAGS if platform == "win64" else CFLAGS
     return toolchain.compile_shared(sources, output, [*flags, *extra_cflags], [*include_dirs, fmi_headers()],
                                     platform=platform)
-
-
-def _with_source_files(model_description: str, model_identifier: str, c_files: Sequence[str]) -> str:
-    """The model description with ``<SourceFiles>`` of ``c_files`` under its CoSimulation element."""
-    root = ET.fromstring(model_description)
-    cosim = root.find("CoSimulation")
-    if cosim is None or cosim.get("modelIdentifier") != model_identifier:
-        raise ValueError(f"the model description has no CoSimulation element for {model_identifier!r}")
-    for old in cosim.findall("SourceFiles"):
-        cosim.remove(old)
-    files = ET.SubElement(cosim, "SourceFiles")
-    for name in c_files:
-        ET.SubElement(files, "File", name=name)
-    for node in root.iter():  # drop the indentation of earlier pretty-printing before printing once more
-        if node.text is not None and not node.text.strip():
-            node.text = None
-        if node.tail is not None and not node.tail.strip():
-            node.tail = None
-    return parseString(ET.tostring(root, encoding="UTF-8")).toprettyxml(indent="  ", encoding="UTF-8").decode()
-
-
-def fmu_kind(path: Path) -> str | None:
-    """``"native"`` or ``"pythonfmu"`` for an existing FMU file, None if there is none (or it is no FMU)."""
-    try:
-        with zipfile.ZipFile(path) as z:
-            names = set(z.namelist())
-    except (OSError, zipfile.BadZipFile):
-        return None
-    if "resources/slavemodule.txt" in names:
-        return "pythonfmu"
-    if any(n.startswith("sources/") for n in names) and "modelDescription.xml" in names:
-        return "native"
-    return None
-
-
-def refuse_other_kind(target: Path, kind: str) -> None:
-    """Raise ``FileExistsError`` if ``target`` is an FMU of the other kind than ``kind`` (one place per FMU)."""
-    found = fmu_kind(Path(target))
-    if found is not None and found != kind:
-        raise FileExistsError(f"{target} is a {found} FMU; not overwriting it with the {kind} build (the native "
-                              f"FMUs go in {DEFAULT_NATIVE_OUT}/, the pythonfmu FMUs in dist/)")
 
 
 def building_note(model_identifier: str, c_files: Sequence[str], platforms: Sequence[str]) -> str:
@@ -254,7 +212,7 @@ def build_native_fmu(target: Path, model_identifier: str, model_description: str
     if not c_files:
         raise ValueError("no C source file given")
 
-    description = _with_source_files(model_description, model_identifier, c_files)
+    description = with_source_files(model_description, model_identifier, c_files)
     guid = content_guid(description.encode(), *(n.encode() + b"\0" + files[n] for n in sorted(files)))
     description = description.replace(GUID_PLACEHOLDER, guid)
     for name in generated:
@@ -295,14 +253,6 @@ def build_native_fmu(target: Path, model_identifier: str, model_description: str
 
 
 # --- PositionController ----------------------------------------------------------------------------
-
-def _c_string(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
-
-
-def _c_comment(text: str) -> str:
-    return text.replace("*/", "* /")
-
 
 def controller_variables() -> list[dict]:
     """The controller FMU's variables in value-reference order (``controller_interface.VARIABLES``), as rows."""

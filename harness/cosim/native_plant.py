@@ -54,14 +54,13 @@ from harness.cosim.build import (
     loop_configuration,
     patch_model_description,
 )
+from harness.fmu_build.codegen import c_comment as _c_comment, c_string as _c_string, macro_name
 from harness.cosim.native_build import (
     DEFAULT_NATIVE_OUT,
     GUID_PLACEHOLDER,
     WIN64_CC,
     NATIVE_SOURCES,
     PLUMBING,
-    _c_comment,
-    _c_string,
     _slave_attributes,
     add_capabilities,
     build_native_controller,
@@ -126,13 +125,13 @@ def plant_variables() -> list[dict]:
     for sig in OUTPUTS:
         rows.append({"name": sig.name, "type": sig.kind, "causality": "output",
                      "variability": "continuous" if sig.kind == "Real" else "discrete", "initial": "calculated",
-                     "start": None, "index": "DRIVE_OUT_" + generate.macro_name(sig.name),
+                     "start": None, "index": "DRIVE_OUT_" + macro_name(sig.name),
                      "description": sig.description})
     numeric = {s.name for s in generate_setup.numeric_calculated()}
     for sig in CALCULATED:
         rows.append({"name": sig.name, "type": sig.kind, "causality": "calculatedParameter", "variability": "fixed",
                      "initial": "calculated", "start": None,
-                     "index": "DRIVE_CALC_" + generate.macro_name(sig.name) if sig.name in numeric else None,
+                     "index": "DRIVE_CALC_" + macro_name(sig.name) if sig.name in numeric else None,
                      "description": sig.description})
     for vr, row in enumerate(rows):
         row["vr"] = vr

@@ -62,7 +62,7 @@ def value_type(value) -> str:
     raise TypeError(f"value {value!r} of type {type(value).__name__} has no drive_value type")
 
 
-def numeric_calculated() -> tuple[signals.Signal, ...]:
+def numeric_calculated() -> tuple[signals.Variable, ...]:
     """The calculated values drive_setup_calculated() writes: every CALCULATED signal but the Strings.
 
     A String calculated value (``solver.kernelInUse``) describes the host, not
@@ -71,7 +71,7 @@ def numeric_calculated() -> tuple[signals.Signal, ...]:
     return tuple(s for s in signals.CALCULATED if s.kind != "String")
 
 
-def string_calculated() -> tuple[signals.Signal, ...]:
+def string_calculated() -> tuple[signals.Variable, ...]:
     """The calculated values drive_setup.c leaves to the FMU (Strings)."""
     return tuple(s for s in signals.CALCULATED if s.kind == "String")
 

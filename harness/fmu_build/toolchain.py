@@ -6,15 +6,16 @@
 * :func:`compile_shared` runs it on C sources into a shared library and
   reports a failure with the compiler's message (:class:`KernelBuildError`;
   :class:`CompilerNotFound` when there is none).
-* :func:`build_kernel` generates the kernel's headers (:mod:`.generate`),
-  copies the C sources next to them and compiles them with
-  :data:`KERNEL_CFLAGS`; :func:`compile_library` is that compile step, which
-  :mod:`..setup_compiled` uses too.  The native FMUs
+* :func:`build_kernel` generates the kernel's headers
+  (:mod:`double_worm_drive.kernel.generate`), copies the C sources next to
+  them and compiles them with :data:`KERNEL_CFLAGS`; :func:`compile_library`
+  is that compile step, which :mod:`double_worm_drive.setup_compiled` uses too.  The native FMUs
   (``harness.cosim.native_build``) and the compiled servo compile through
   :func:`compile_shared` with their own flags.
 
-No FMU imports this module: the pythonfmu FMU ships the library it built
-(``kernel/``), and :mod:`..compiled` loads it.  Standard library only.
+Build tooling, outside the package the FMUs ship, so no FMU can import it:
+the pythonfmu FMU ships the library it built (``kernel/``), and
+:mod:`double_worm_drive.compiled` loads it.  Standard library only.
 """
 from __future__ import annotations
 
@@ -25,8 +26,8 @@ import subprocess
 from pathlib import Path
 from typing import Sequence
 
-from ..compiled import KERNEL_DIR, KERNEL_SOURCES, library_filename
-from . import generate
+from double_worm_drive.compiled import KERNEL_DIR, KERNEL_SOURCES, library_filename
+from double_worm_drive.kernel import generate
 
 __all__ = ["KERNEL_CFLAGS", "WIN64_CC", "CompilerNotFound", "KernelBuildError", "build_kernel", "compile_library",
            "compile_shared", "compiler", "win64_compiler"]
