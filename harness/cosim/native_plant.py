@@ -14,15 +14,15 @@ registration order: parameters, inputs, outputs, calculated parameters),
 with the same types, causality, variability, initial, units, starts,
 ranges and descriptions, and the same ``<UnitDefinitions>`` and
 ``<InitialUnknowns>`` (both descriptions go through
-:func:`harness.cosim.build.patch_model_description`).  What differs is
+:func:`harness.fmu_build.model_description.patch_model_description`).  What differs is
 listed in :data:`DEVIATIONS`.
 
-Every generated header is written here at build time from the Python
-sources of truth and shipped in ``sources/``:
+Every generated header is written at build time from the Python sources
+of truth and shipped in ``sources/``:
 
-* ``double_worm_drive_variables.h`` (:func:`plant_header`): the values struct
-  and the ``fs_variable`` table from ``parameters.PARAMETERS`` and
-  ``signals.INPUTS/OUTPUTS/CALCULATED``, and the maps from the outputs and
+* ``double_worm_drive_variables.h``
+  (:func:`harness.fmu_build.variable_tables.plant_header`): the values struct
+  and the ``fs_variable`` table from the records of ``signals.VARIABLES``, and the maps from the outputs and
   calculated parameters to the kernel's ``DRIVE_OUT_*`` and the setup's
   ``DRIVE_CALC_*`` indices;
 * ``drive_constants.h``, ``drive_parameters.h`` (``kernel/generate.py``) and
@@ -35,7 +35,6 @@ plant, the native controller and the SSP into OUT_DIR (default
 from __future__ import annotations
 
 import html
-import re
 import sys
 import zipfile
 from collections.abc import Sequence
@@ -44,17 +43,16 @@ from xml.etree import ElementTree as ET
 
 import double_worm_drive
 from double_worm_drive.kernel import generate, generate_setup
-from double_worm_drive.parameters import PARAMETERS
-from double_worm_drive.signals import CALCULATED, INPUTS, OUTPUTS, VARIABLES
+from double_worm_drive.signals import VARIABLES
 
 from harness.cosim.build import (
     DEFAULT_EXPERIMENT,
     LOOP_REFERENCE,
     LOOP_STOP,
     loop_configuration,
-    patch_model_description,
 )
-from harness.fmu_build.codegen import c_comment as _c_comment, c_string as _c_string, macro_name
+from harness.fmu_build.model_description import with_variables
+from harness.fmu_build.variable_tables import PLANT_HEADER, PLANT_IDENTIFIER as MODEL_IDENTIFIER, plant_header, plant_variables
 from harness.cosim.native_build import (
     DEFAULT_NATIVE_OUT,
     GUID_PLACEHOLDER,
@@ -72,8 +70,6 @@ from harness.cosim.native_build import (
 KERNEL_SOURCES_DIR = Path(double_worm_drive.__file__).resolve().parent / "kernel"
 #: The pythonfmu slave whose description, author, version and license the native plant repeats.
 PLANT_SLAVE = Path(double_worm_drive.__file__).resolve().parent / "slaves" / "DoubleWormDrive.py"
-PLANT_HEADER = "double_worm_drive_variables.h"
-MODEL_IDENTIFIER = "DoubleWormDrive"
 
 #: Where the native plant behaves differently from the pythonfmu plant (also in its documentation).
 DEVIATIONS = (
@@ -92,126 +88,6 @@ DEVIATIONS = (
      "do not move between the two builds."),
 )
 
-_CTYPE = {"Real": "fmi2Real", "Integer": "fmi2Integer", "Boolean": "fmi2Boolean", "String": "char"}
-_ENUM = {"Real": "FS_REAL", "Integer": "FS_INTEGER", "Boolean": "FS_BOOLEAN", "String": "FS_STRING",
-         "parameter": "FS_PARAMETER", "input": "FS_INPUT", "output": "FS_OUTPUT",
-         "calculatedParameter": "FS_CALCULATED_PARAMETER", "fixed": "FS_FIXED", "continuous": "FS_CONTINUOUS",
-         "discrete": "FS_DISCRETE"}
-
-
-#: The plant's variable records by name.
-SPECS_BY_NAME = {v.name: v for v in VARIABLES}
-
-
-# --- variables -----------------------------------------------------------------------------------
-
-def plant_variables() -> list[dict]:
-    """The plant FMU's variables in value-reference order: pythonfmu's registration order in the slave, from 0.
-
-    Each row: name, type, causality, variability, initial, unit (None: no
-    unit attribute), start (None: no start), description, vr, field (the C
-    member name) and ``index``: the parameter's position in
-    ``parameters.PARAMETERS``, the output's ``DRIVE_OUT_*`` macro, the
-    calculated parameter's ``DRIVE_CALC_*`` macro (None for a String).
-    """
-    rows = []
-    for i, spec in enumerate(PARAMETERS):
-        rows.append({"name": spec.name, "type": spec.kind, "causality": "parameter", "variability": "fixed",
-                     "initial": None, "start": spec.default, "index": i,
-                     "description": f"[{spec.unit or '1'}] {spec.description} Range {spec.range_text()}."})
-    for sig in INPUTS:
-        rows.append({"name": sig.name, "type": "Real", "causality": "input", "variability": "continuous",
-                     "initial": None, "start": 0.0, "index": None, "description": sig.description})
-    for sig in OUTPUTS:
-        rows.append({"name": sig.name, "type": sig.kind, "causality": "output",
-                     "variability": "continuous" if sig.kind == "Real" else "discrete", "initial": "calculated",
-                     "start": None, "index": "DRIVE_OUT_" + macro_name(sig.name),
-                     "description": sig.description})
-    numeric = {s.name for s in generate_setup.numeric_calculated()}
-    for sig in CALCULATED:
-        rows.append({"name": sig.name, "type": sig.kind, "causality": "calculatedParameter", "variability": "fixed",
-                     "initial": "calculated", "start": None,
-                     "index": "DRIVE_CALC_" + macro_name(sig.name) if sig.name in numeric else None,
-                     "description": sig.description})
-    for vr, row in enumerate(rows):
-        row["vr"] = vr
-        row["field"] = row["name"].replace(".", "_")
-        row["unit"] = SPECS_BY_NAME[row["name"]].fmi_unit if row["type"] == "Real" else None
-        if not re.fullmatch(r"[A-Za-z_]\w*", row["field"]):
-            raise ValueError(f"variable name {row['name']!r} gives no C identifier")
-    if len({r["field"] for r in rows}) != len(rows):
-        raise ValueError("two plant variables map to the same C field")
-    if [s.name for s in PARAMETERS] != [r["name"] for r in rows[:len(PARAMETERS)]]:
-        raise AssertionError("the parameters must come first, in PARAMETERS order (their vr is the setup's index)")
-    return rows
-
-
-def _c_number(value) -> str:
-    text = repr(float(value))
-    if text in ("inf", "-inf", "nan"):
-        raise ValueError(f"non-finite start {value!r}")
-    return text
-
-
-def plant_header(guid: str = GUID_PLACEHOLDER) -> str:
-    """Text of ``double_worm_drive_variables.h``: values struct, fs_variable table, kernel and setup index maps."""
-    rows = plant_variables()
-    groups = {c: [r for r in rows if r["causality"] == c] for c in ("parameter", "input", "output",
-                                                                    "calculatedParameter")}
-    lines = ["/* Generated by harness/cosim/native_plant.py from double_worm_drive/parameters.py (PARAMETERS) and",
-             " * double_worm_drive/signals.py (INPUTS, OUTPUTS, CALCULATED): do not edit.  The variables of the",
-             " * native DoubleWormDrive.fmu in value-reference order, which is the pythonfmu plant's registration",
-             " * order (parameters, inputs, outputs, calculated parameters, from 0). */",
-             "#ifndef DOUBLE_WORM_DRIVE_VARIABLES_H", "#define DOUBLE_WORM_DRIVE_VARIABLES_H", "",
-             "#include <stddef.h>", '#include "fmi2_slave.h"', '#include "drive_setup.h"', "",
-             f'#define DWD_MODEL_IDENTIFIER "{MODEL_IDENTIFIER}"', f"#define DWD_GUID {_c_string(guid)}",
-             f"#define DWD_N_VARIABLES {len(rows)}"]
-    first = 0
-    for key, name in (("parameter", "PARAMETERS"), ("input", "INPUTS"), ("output", "OUTPUTS"),
-                      ("calculatedParameter", "CALCULATED")):
-        lines += [f"#define DWD_FIRST_{name[:-1] if name != 'CALCULATED' else name} {first}",
-                  f"#define DWD_N_{name} {len(groups[key])}"]
-        first += len(groups[key])
-    lines += ["", "/* The parameters are parameters.PARAMETERS in order: the vr of a parameter is its DRIVE_PARAM_*. */",
-              "typedef char dwd_parameter_count_check[DWD_N_PARAMETERS == DRIVE_N_PARAMETERS ? 1 : -1];",
-              "typedef char dwd_output_count_check[DWD_N_OUTPUTS == DRIVE_N_OUTPUTS ? 1 : -1];", "",
-              "typedef struct {"]
-    for r in rows:
-        array = "[FS_STRING_MAX]" if r["type"] == "String" else ""
-        lines.append(f"    {_CTYPE[r['type']]} {r['field']}{array}; /* {r['vr']}: {r['causality']} "
-                     f"[{_c_comment(r['unit'] or '-')}] */")
-    lines += ["} dwd_values;", "",
-              "/* Hooks, defined in double_worm_drive.c. */",
-              "static fmi2Status dwd_parameter_set(fs_instance *fi, const fs_variable *v, const void *value);",
-              "static fmi2Status dwd_computed_get(fs_instance *fi, const fs_variable *v, void *value);", "",
-              "static const fs_variable dwd_variables[DWD_N_VARIABLES] = {"]
-    for r in rows:
-        fields = [f".vr = {r['vr']}", f".name = {_c_string(r['name'])}", f".type = {_ENUM[r['type']]}",
-                  f".causality = {_ENUM[r['causality']]}", f".variability = {_ENUM[r['variability']]}",
-                  f".unit = {_c_string(r['unit'] or '1')}", f".offset = offsetof(dwd_values, {r['field']})"]
-        if r["start"] is not None:
-            if r["type"] == "String":
-                fields.append(f".start_string = {_c_string(r['start'])}")
-            else:
-                fields.append(f".start = {_c_number(r['start'])}")
-        # No ranges here: the C setup checks the parameters at exitInitializationMode with Python's messages.
-        if r["causality"] == "parameter":
-            fields.append(".set = dwd_parameter_set")
-        elif r["causality"] in ("output", "calculatedParameter"):
-            fields.append(".get = dwd_computed_get")
-        lines.append("    {" + ", ".join(fields) + "},")
-    lines += ["};", "",
-              "/* Kernel outputs() index of output DWD_FIRST_OUTPUT + i (signals.OUTPUTS order). */",
-              "static const int dwd_output_index[DWD_N_OUTPUTS] = {"]
-    lines += [f"    {r['index']}, /* {r['name']} */" for r in groups["output"]]
-    lines += ["};", "",
-              "/* drive_setup_calculated() index of calculated parameter DWD_FIRST_CALCULATED + i; -1: a String the",
-              " * FMU reports itself (solver.kernelInUse). */",
-              "static const int dwd_calculated_index[DWD_N_CALCULATED] = {"]
-    lines += [f"    {r['index'] if r['index'] is not None else -1}, /* {r['name']} */"
-              for r in groups["calculatedParameter"]]
-    lines += ["};", "", "#endif", ""]
-    return "\n".join(lines)
 
 
 # --- model description and documentation -------------------------------------------------------
@@ -240,23 +116,7 @@ def plant_model_description() -> str:
         "variableNamingConvention": "structured", "numberOfEventIndicators": "0"})
     add_capabilities(root, MODEL_IDENTIFIER)
     ET.SubElement(root, "DefaultExperiment", DEFAULT_EXPERIMENT)
-    variables = ET.SubElement(root, "ModelVariables")
-    outputs = []
-    for index, r in enumerate(plant_variables(), start=1):
-        sv = ET.SubElement(variables, "ScalarVariable", {
-            "name": r["name"], "valueReference": str(r["vr"]), "description": r["description"],
-            "causality": r["causality"], "variability": r["variability"],
-            **({"initial": r["initial"]} if r["initial"] else {})})
-        typ = ET.SubElement(sv, r["type"])
-        if r["start"] is not None:
-            typ.set("start", _start_text(r))
-        if r["causality"] == "output":
-            outputs.append(index)
-    structure = ET.SubElement(root, "ModelStructure")
-    out = ET.SubElement(structure, "Outputs")
-    for index in outputs:
-        ET.SubElement(out, "Unknown", index=str(index))
-    return patch_model_description(ET.tostring(root, encoding="UTF-8"), VARIABLES).decode("utf-8")
+    return with_variables(root, plant_variables(), _start_text, VARIABLES)
 
 
 def plant_documentation() -> str:

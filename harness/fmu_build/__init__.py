@@ -5,6 +5,7 @@ the FMUs ship the package ``double_worm_drive`` (its run-time modules) and
 what these modules generated and compiled from it.
 
 * :mod:`.codegen`: the C text the build writes (one escaper for C strings and comments);
+* :mod:`.variable_tables`: the native FMUs' C variable tables, from the variable records;
 * :mod:`.toolchain`: the one place that finds and runs a C compiler;
 * :mod:`.model_description`: the modelDescription.xml of every FMU (units, ranges, structure);
 * :mod:`.places`: where each FMU goes (dist/ and dist/native/), and what kind an FMU file is.

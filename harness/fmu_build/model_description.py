@@ -17,7 +17,7 @@ from double_worm_drive.variables import DISPLAY_UNITS, UNITS, Variable
 
 from harness.cosim.dependencies import ALL_PARAMETERS, initial_dependencies, output_dependencies
 
-__all__ = ["patch_model_description", "with_source_files"]
+__all__ = ["patch_model_description", "with_source_files", "with_variables"]
 
 
 def patch_model_description(xml_bytes: bytes, variables: Sequence[Variable],
@@ -112,3 +112,30 @@ def with_source_files(model_description: str, model_identifier: str, c_files: Se
         if node.tail is not None and not node.tail.strip():
             node.tail = None
     return parseString(ET.tostring(root, encoding="UTF-8")).toprettyxml(indent="  ", encoding="UTF-8").decode()
+
+
+def with_variables(root: ET.Element, rows: Sequence[dict], start_text, variables: Sequence[Variable]) -> str:
+    """A native FMU's modelDescription: ``root`` (its header elements) with ModelVariables and ModelStructure.
+
+    ``rows`` are the variable table's rows in value-reference order (name, vr,
+    description, causality, variability, initial, type, start;
+    :mod:`harness.fmu_build.variable_tables`), ``start_text(row)`` the start
+    attribute's text; the result is completed by :func:`patch_model_description`
+    from the records ``variables``.
+    """
+    node = ET.SubElement(root, "ModelVariables")
+    outputs = []
+    for index, r in enumerate(rows, start=1):
+        sv = ET.SubElement(node, "ScalarVariable", {
+            "name": r["name"], "valueReference": str(r["vr"]), "description": r["description"],
+            "causality": r["causality"], "variability": r["variability"],
+            **({"initial": r["initial"]} if r["initial"] else {})})
+        typ = ET.SubElement(sv, r["type"])
+        if r["start"] is not None:
+            typ.set("start", start_text(r))
+        if r["causality"] == "output":
+            outputs.append(index)
+    out = ET.SubElement(ET.SubElement(root, "ModelStructure"), "Outputs")
+    for index in outputs:
+        ET.SubElement(out, "Unknown", index=str(index))
+    return patch_model_description(ET.tostring(root, encoding="UTF-8"), variables).decode("utf-8")

@@ -83,23 +83,20 @@ class DoubleWormDrive(GuardedSlave):
         self._model = None
 
     def get_real(self, vrs):
-        # hot path: the outputs of the last step, one dict lookup each
-        names, out, calls = self._output_names, self._outputs, self._calls
-        if calls is None or calls.state is not INSTANTIATED:
-            try:
-                return [out[names[vr]] for vr in vrs]
-            except KeyError:
-                pass
-        return self._get(vrs, "Real")
+        return self._last_outputs(vrs, self._output_names, "Real")
 
     def get_integer(self, vrs):
-        names, out, calls = self._contact_names, self._outputs, self._calls
+        return self._last_outputs(vrs, self._contact_names, "Integer")
+
+    def _last_outputs(self, vrs, names: dict, kind: str):
+        """The hot path of a get: the outputs of the last step, one dict lookup each; else the guarded get."""
+        out, calls = self._outputs, self._calls
         if calls is None or calls.state is not INSTANTIATED:
             try:
                 return [out[names[vr]] for vr in vrs]
             except KeyError:
                 pass
-        return self._get(vrs, "Integer")
+        return self._get(vrs, kind)
 
     # --- variable accessors -------------------------------------------------
     def _result_getter(self, var):
