@@ -44,10 +44,10 @@ def _output(name, unit, description):
 
 PARAMETERS: tuple[Variable, ...] = (
     _parameter("controller.kind", "Integer", "1", 0, (0, 2),
-     "0: position PID; 1: P position loop around a PI velocity loop; 2: industrial servo (servo.*, feedforward.*)"),
+               "0: position PID; 1: P position loop around a PI velocity loop; 2: industrial servo (servo.*, feedforward.*)"),
     _parameter("controller.sampleTime", "Real", "s", 1e-3, (0.0, None),
-     "Sample time T of the discretisation (kind 2: the servo clock, 62.5e-6 ... 5e-4 s); must equal the "
-     "communication step"),
+               "Sample time T of the discretisation (kind 2: the servo clock, 62.5e-6 ... 5e-4 s); must equal the "
+               "communication step"),
     _parameter("controller.torqueLimit", "Real", "N.m", 20.0, (0.0, None), "Saturation of the total torque demand u (kinds 0, 1)"),
     _parameter("controller.antiwindup", "Integer", "1", 0, (0, 1), "0: clamping (conditional integration); 1: back-calculation"),
     _parameter("pid.kp", "Real", "N.m/rad", 0.0, (0.0, None), "PID proportional gain (kind 0), per rad of table-angle error"),
