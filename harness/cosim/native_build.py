@@ -3,9 +3,10 @@
 The C sources live in ``double_worm_drive/native/``: ``fmi2_slave.h``/``.c``
 is the model-independent FMI plumbing, each model is one C file that
 defines ``fs_model_definition`` (see the header).  A model's variable table
-is never written by hand: it is generated here, at build time, from the
-Python interface it must match (``controller_interface.py`` for the
-controller) into a header shipped with the sources.
+is never written by hand: :mod:`harness.fmu_build.variable_tables` generates
+it at build time from the variable records it must match
+(``controller_interface.VARIABLES`` for the controller) into a header shipped
+with the sources.
 
 :func:`build_native_fmu` is the generic part: it stages every source and
 generated header into ``sources/``, compiles that folder (so a header that
@@ -47,22 +48,21 @@ import uuid
 import zipfile
 from pathlib import Path
 from typing import Mapping, Sequence
-from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
 import double_worm_drive
 from double_worm_drive import controller_interface as ci
-from double_worm_drive.kernel import toolchain
-from double_worm_drive.kernel.toolchain import WIN64_CC, win64_compiler  # noqa: F401 - this module's API too
+from harness.fmu_build import toolchain
+from harness.fmu_build.variable_tables import CONTROLLER_HEADER, GUID_PLACEHOLDER, controller_header, controller_variables
+from harness.fmu_build.toolchain import WIN64_CC, win64_compiler  # noqa: F401 - this module's API too
 
-from harness.cosim.build import patch_model_description
+from harness.fmu_build.model_description import with_source_files, with_variables
+from harness.fmu_build.places import DEFAULT_NATIVE_OUT, fmu_kind, refuse_other_kind  # noqa: F401 - this module's API too
 
 #: The C sources of the native FMUs (plumbing and models).
 NATIVE_SOURCES = Path(double_worm_drive.__file__).resolve().parent / "native"
 #: The model-independent plumbing every native FMU is built from.
 PLUMBING = (NATIVE_SOURCES / "fmi2_slave.h", NATIVE_SOURCES / "fmi2_slave.c")
-#: Replaced by the content-derived GUID in the model description and the generated headers.
-GUID_PLACEHOLDER = "@FMU_GUID@"
 #: Flags of every build; ``extra_cflags`` come after them.
 CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fvisibility=hidden", "-Wall", "-Wextra")
 #: FMI 2.0 platform folder of the binary.
@@ -72,11 +72,8 @@ PLATFORM = "linux64"
 #: symbol table is stripped (-s).
 WIN64_CFLAGS = ("-O2", "-shared", "-std=c99", "-ffp-contract=off", "-Wall", "-Wextra", "-DDRIVE_API=",
                 "-static-libgcc", "-s")
-#: Where ``python -m harness build`` writes the native FMUs (the pythonfmu ones go in ``dist/``).
-DEFAULT_NATIVE_OUT = Path("dist") / "native"
 #: The pythonfmu slave whose description, author, version and license the native controller repeats.
 CONTROLLER_SLAVE = Path(double_worm_drive.__file__).resolve().parent / "slaves" / "PositionController.py"
-CONTROLLER_HEADER = "position_controller_variables.h"
 
 #: Zip entries get this fixed date, so that the same sources give the same archive.
 _ZIP_DATE = (2020, 1, 1, 0, 0, 0)
@@ -132,53 +129,12 @@ def compile_shared_library(sources: Sequence[Path], output: Path, include_dirs: 
     """Compile ``sources`` into the shared library ``output`` with :data:`CFLAGS`, the FMI headers and -lm.
 
     ``platform="win64"`` cross-compiles a DLL with :data:`WIN64_CC` and :data:`WIN64_CFLAGS`.  The
-    compiler is found and run by :func:`double_worm_drive.kernel.toolchain.compile_shared`; its
+    compiler is found and run by :func:`harness.fmu_build.toolchain.compile_shared`; its
     errors are ``RuntimeError`` subclasses (``CompilerNotFound`` says "not found").
     """
     flags = WIN64_CFLAGS if platform == "win64" else CFLAGS
     return toolchain.compile_shared(sources, output, [*flags, *extra_cflags], [*include_dirs, fmi_headers()],
                                     platform=platform)
-
-
-def _with_source_files(model_description: str, model_identifier: str, c_files: Sequence[str]) -> str:
-    """The model description with ``<SourceFiles>`` of ``c_files`` under its CoSimulation element."""
-    root = ET.fromstring(model_description)
-    cosim = root.find("CoSimulation")
-    if cosim is None or cosim.get("modelIdentifier") != model_identifier:
-        raise ValueError(f"the model description has no CoSimulation element for {model_identifier!r}")
-    for old in cosim.findall("SourceFiles"):
-        cosim.remove(old)
-    files = ET.SubElement(cosim, "SourceFiles")
-    for name in c_files:
-        ET.SubElement(files, "File", name=name)
-    for node in root.iter():  # drop the indentation of earlier pretty-printing before printing once more
-        if node.text is not None and not node.text.strip():
-            node.text = None
-        if node.tail is not None and not node.tail.strip():
-            node.tail = None
-    return parseString(ET.tostring(root, encoding="UTF-8")).toprettyxml(indent="  ", encoding="UTF-8").decode()
-
-
-def fmu_kind(path: Path) -> str | None:
-    """``"native"`` or ``"pythonfmu"`` for an existing FMU file, None if there is none (or it is no FMU)."""
-    try:
-        with zipfile.ZipFile(path) as z:
-            names = set(z.namelist())
-    except (OSError, zipfile.BadZipFile):
-        return None
-    if "resources/slavemodule.txt" in names:
-        return "pythonfmu"
-    if any(n.startswith("sources/") for n in names) and "modelDescription.xml" in names:
-        return "native"
-    return None
-
-
-def refuse_other_kind(target: Path, kind: str) -> None:
-    """Raise ``FileExistsError`` if ``target`` is an FMU of the other kind than ``kind`` (one place per FMU)."""
-    found = fmu_kind(Path(target))
-    if found is not None and found != kind:
-        raise FileExistsError(f"{target} is a {found} FMU; not overwriting it with the {kind} build (the native "
-                              f"FMUs go in {DEFAULT_NATIVE_OUT}/, the pythonfmu FMUs in dist/)")
 
 
 def building_note(model_identifier: str, c_files: Sequence[str], platforms: Sequence[str]) -> str:
@@ -254,7 +210,7 @@ def build_native_fmu(target: Path, model_identifier: str, model_description: str
     if not c_files:
         raise ValueError("no C source file given")
 
-    description = _with_source_files(model_description, model_identifier, c_files)
+    description = with_source_files(model_description, model_identifier, c_files)
     guid = content_guid(description.encode(), *(n.encode() + b"\0" + files[n] for n in sorted(files)))
     description = description.replace(GUID_PLACEHOLDER, guid)
     for name in generated:
@@ -296,92 +252,6 @@ def build_native_fmu(target: Path, model_identifier: str, model_description: str
 
 # --- PositionController ----------------------------------------------------------------------------
 
-def _c_string(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
-
-
-def _c_comment(text: str) -> str:
-    return text.replace("*/", "* /")
-
-
-def controller_variables() -> list[dict]:
-    """The controller FMU's variables in value-reference order (pythonfmu's registration order from 0)."""
-    rows = []
-
-    def parameters(table):
-        for name, kind, unit, default, (lo, hi), desc in table:
-            rows.append(dict(name=name, type=kind, causality="parameter", variability="fixed", unit=unit,
-                             start=default, min=lo, max=hi, exclusive=name in ci.STRICT_POSITIVE,
-                             description=f"[{unit}] {desc}"))
-
-    parameters(ci.PARAMETERS)
-    for name, unit, desc in ci.INPUTS:
-        rows.append(dict(name=name, type="Real", causality="input", variability="continuous", unit=unit, start=0.0,
-                         min=None, max=None, exclusive=False, description=f"[{unit}] {desc}"))
-    for name, unit, desc in ci.OUTPUTS:
-        rows.append(dict(name=name, type="Real", causality="output", variability="continuous", unit=unit, start=None,
-                         min=None, max=None, exclusive=False, description=f"[{unit}] {desc}"))
-    parameters(ci.SERVO_PARAMETERS)  # after the outputs, as the pythonfmu slave registers them
-    for vr, row in enumerate(rows):
-        row["vr"] = vr
-        row["field"] = row["name"].replace(".", "_")
-        if not re.fullmatch(r"[A-Za-z_]\w*", row["field"]):
-            raise ValueError(f"variable name {row['name']!r} gives no C identifier")
-    if len({r["field"] for r in rows}) != len(rows):
-        raise ValueError("two controller variables map to the same C field")
-    return rows
-
-
-def controller_header(guid: str = GUID_PLACEHOLDER) -> str:
-    """Text of ``position_controller_variables.h``: the values struct and the fs_variable table."""
-    ctype = {"Real": "fmi2Real", "Integer": "fmi2Integer"}
-    enum = {"Real": "FS_REAL", "Integer": "FS_INTEGER", "parameter": "FS_PARAMETER", "input": "FS_INPUT",
-            "output": "FS_OUTPUT", "fixed": "FS_FIXED", "continuous": "FS_CONTINUOUS"}
-    rows = controller_variables()
-    lines = ["/* Generated by harness/cosim/native_build.py from double_worm_drive/controller_interface.py:",
-             " * do not edit.  The variables of PositionController.fmu, in value-reference order. */",
-             "#ifndef POSITION_CONTROLLER_VARIABLES_H", "#define POSITION_CONTROLLER_VARIABLES_H", "",
-             "#include <stddef.h>", "#include <string.h>", '#include "fmi2_slave.h"', "",
-             '#define PC_MODEL_IDENTIFIER "PositionController"', f"#define PC_GUID {_c_string(guid)}",
-             f"#define PC_N_VARIABLES {len(rows)}", "", "typedef struct {"]
-    for r in rows:
-        lines.append(f"    {ctype[r['type']]} {r['field']}; /* {r['vr']}: {r['causality']} "
-                     f"{_c_comment(r['description'])} */")
-    lines += ["} pc_values;", "", "static const fs_variable pc_variables[PC_N_VARIABLES] = {"]
-    for r in rows:
-        flags = [f for f, on in (("FS_HAS_MIN", r["min"] is not None), ("FS_HAS_MAX", r["max"] is not None),
-                                 ("FS_MIN_EXCLUSIVE", r["exclusive"])) if on]
-        fields = [f".vr = {r['vr']}", f".name = {_c_string(r['name'])}", f".type = {enum[r['type']]}",
-                  f".causality = {enum[r['causality']]}", f".variability = {enum[r['variability']]}",
-                  f".unit = {_c_string(r['unit'])}", f".offset = offsetof(pc_values, {r['field']})"]
-        if r["start"] is not None:
-            fields.append(f".start = {float(r['start'])!r}")
-        if flags:
-            fields.append(f".range = {' | '.join(flags)}")
-        for key in ("min", "max"):
-            if r[key] is not None:
-                fields.append(f".{key} = {float(r[key])!r}")
-        lines.append("    {" + ", ".join(fields) + "},")
-    lines += ["};", "", *_servo_mapping(), "#endif", ""]
-    return "\n".join(lines)
-
-
-def _servo_mapping() -> list[str]:
-    """C of controller_interface.servo_settings and of the names its messages give the settings."""
-    pairs = [(f"s->{f}", n) for f, n in ci.SERVO_NAMES.items()]
-    pairs += [(f"s->feedforward.{f}", n) for f, n in ci.FEEDFORWARD_NAMES.items()]
-    lines = ['#include "industrial_servo.h"', "",
-             "/* controller_interface.servo_settings: the industrial servo's settings from the parameters. */",
-             "static void pc_servo_settings(const pc_values *v, servo_settings *s) {",
-             "    memset(s, 0, sizeof *s);"]
-    lines += [f"    {target} = v->{name.replace('.', '_')};" for target, name in pairs]
-    lines += ["}", "", "/* The parameter that a setting's message names (ServoSettings.validate's `names`). */",
-              "static const char *const pc_setting_names[][2] = {"]
-    lines += [f"    {{{_c_string(f)}, {_c_string(n)}}}," for f, n in ci.MESSAGE_NAMES.items()]
-    lines += ["};", ""]
-    return lines
-
-
 def _slave_attributes(path: Path) -> dict[str, str]:
     """The string class attributes (description, author, ...) of a pythonfmu slave, read without importing it."""
     tree = ast.parse(path.read_text())
@@ -390,16 +260,6 @@ def _slave_attributes(path: Path) -> dict[str, str]:
             return {t.id: ast.literal_eval(item.value) for item in node.body if isinstance(item, ast.Assign)
                     for t in item.targets if isinstance(t, ast.Name) and isinstance(item.value, (ast.Constant,))}
     return {}
-
-
-def _controller_meta() -> dict[str, dict]:
-    """Unit, min and max by variable name, for :func:`harness.cosim.build.patch_model_description`."""
-    meta = {}
-    for r in controller_variables():
-        entry = {"unit": r["unit"]}
-        entry.update({k: r[k] for k in ("min", "max") if r[k] is not None})
-        meta[r["name"]] = entry
-    return meta
 
 
 def controller_model_description() -> str:
@@ -412,24 +272,12 @@ def controller_model_description() -> str:
         "generationTool": "double_worm_drive harness.cosim.native_build (plain C, no Python)",
         "variableNamingConvention": "structured", "numberOfEventIndicators": "0"})
     add_capabilities(root, "PositionController")
-    variables = ET.SubElement(root, "ModelVariables")
-    outputs = []
-    for index, r in enumerate(controller_variables(), start=1):
-        sv = ET.SubElement(variables, "ScalarVariable", {
-            "name": r["name"], "valueReference": str(r["vr"]), "description": r["description"],
-            "causality": r["causality"], "variability": r["variability"],
-            **({"initial": "calculated"} if r["causality"] == "output" else {})})
-        typ = ET.SubElement(sv, r["type"])
-        if r["start"] is not None:
-            typ.set("start", repr(float(r["start"])) if r["type"] == "Real" else str(int(r["start"])))
-        if r["causality"] == "output":
-            outputs.append(index)
-    structure = ET.SubElement(root, "ModelStructure")
-    out = ET.SubElement(structure, "Outputs")
-    for index in outputs:
-        ET.SubElement(out, "Unknown", index=str(index))
-    patched = patch_model_description(ET.tostring(root, encoding="UTF-8"), _controller_meta())
-    return patched.decode("utf-8")
+    return with_variables(root, controller_variables(), _controller_start, ci.VARIABLES)
+
+
+def _controller_start(row) -> str:
+    """The start attribute of the native controller's variables (Real: ``repr``)."""
+    return repr(float(row["start"])) if row["type"] == "Real" else str(int(row["start"]))
 
 
 def controller_documentation() -> str:
