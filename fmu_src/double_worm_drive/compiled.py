@@ -1,4 +1,4 @@
-"""The compiled plant stepping: build, load and call the C kernel (``kernel/drive_kernel.c``) through ctypes.
+"""The compiled plant stepping: build, load and call the C kernel (``c/drive_kernel.c``) through ctypes.
 
 The kernel is a line-for-line C translation of :mod:`.friction`,
 :mod:`.elements`, :mod:`.equations` and :mod:`.integrator` and gives the
@@ -37,8 +37,10 @@ from .signals import OUTPUTS
 __all__ = ["KERNEL_CFLAGS", "KernelBuildError", "KernelLoadError", "KernelLibrary", "CompiledStepper",
            "build_kernel", "load_kernel", "library_filename"]
 
-#: Directory of the C sources (drive_kernel.c, drive_kernel.h, twin_math.h).
-KERNEL_DIR = Path(__file__).resolve().parent / "kernel"
+#: The one folder of every C source of the package: the kernel (KERNEL_SOURCES), the setup, the native
+#: FMUs, the industrial servo and their shared twin_math.h.  An FMU build compiles the kernel library into
+#: the shipped copy of this folder, where :func:`~.model.bundled_kernel` finds it.
+C_DIR = Path(__file__).resolve().parent / "c"
 KERNEL_SOURCES = ("drive_kernel.c", "drive_kernel.h", "twin_math.h")
 
 # drive_status of drive_kernel.h

@@ -7,7 +7,7 @@ angle theta_p [rad].  A rigid worm stage keeps only theta_p.  The state
 interleaves each coordinate with its rate: ``x = [q_0, v_0, q_1, v_1, ...]``,
 so coordinate ``i`` sits at ``x[2 i]`` and its rate at ``x[2 i + 1]``.
 
-The C kernel (``kernel/drive_kernel.c``) uses the same layout.  Pure
+The C kernel (``c/drive_kernel.c``) uses the same layout.  Pure
 standard library.
 """
 from __future__ import annotations

@@ -26,16 +26,16 @@ _BUNDLED: dict = {}
 
 
 def bundled_kernel():
-    """The compiled kernel shipped next to this package (``kernel/`` after an FMU build): ``(library, note)``.
+    """The compiled kernel shipped next to this package (``c/`` after an FMU build): ``(library, note)``.
 
     ``library`` is None when there is none or it does not load; ``note`` then
     says why.  Loaded once per process: a library stays mapped even after its
     file is gone (an FMU's extraction folder removed while its modules live on).
     """
     if "result" not in _BUNDLED:
-        from .compiled import KERNEL_DIR, load_kernel, library_filename
+        from .compiled import C_DIR, load_kernel, library_filename
 
-        path = KERNEL_DIR / library_filename()
+        path = C_DIR / library_filename()
         try:
             _BUNDLED["result"] = (load_kernel(path), "")
         except OSError as exc:

@@ -71,7 +71,7 @@ class ParamSpec:
     def rejection(self, value) -> str:
         """The message that refuses ``value``: name, value and allowed range, each with the unit.
 
-        The native setup (kernel/drive_setup.c) builds the same text from the
+        The native setup (c/drive_setup.c) builds the same text from the
         generated table, byte for byte.
         """
         unit = f" {self.unit}" if self.unit else ""

@@ -1,4 +1,4 @@
-"""The native setup (``kernel/drive_setup.c``) as a shared library for tests: build it, call it through ctypes.
+"""The native setup (``c/drive_setup.c``) as a shared library for tests: build it, call it through ctypes.
 
 ``drive_setup.c`` is the C translation of what :class:`~.model.DriveModel`
 does at construction (:func:`.parameters.validate`, the presets,
@@ -24,13 +24,13 @@ import ctypes
 import shutil
 from pathlib import Path
 
-from .compiled import KERNEL_DIR, KERNEL_SOURCES, DriveConstantsStruct, KernelLoadError, shared_library_name
+from .compiled import C_DIR, KERNEL_SOURCES, DriveConstantsStruct, KernelLoadError, shared_library_name
 from .kernel import generate, generate_setup
 from .kernel.toolchain import compile_library
 
 __all__ = ["SETUP_SOURCES", "CompiledSetup", "build_setup", "setup_library_filename"]
 
-#: The C sources of the setup, next to the kernel's in ``kernel/``.
+#: The C sources of the setup, next to the kernel's in ``c/``.
 SETUP_SOURCES = ("drive_setup.c", "drive_setup.h")
 
 # drive_setup_status of drive_setup.h -> the exception Python raises
@@ -54,7 +54,7 @@ def build_setup(out_dir: Path) -> Path:
     generate.write_headers(out_dir)
     generate_setup.write_setup_headers(out_dir)
     for name in KERNEL_SOURCES + SETUP_SOURCES:
-        shutil.copyfile(KERNEL_DIR / name, out_dir / name)
+        shutil.copyfile(C_DIR / name, out_dir / name)
     return compile_library(out_dir / setup_library_filename(),
                            [out_dir / "drive_setup.c", out_dir / "drive_kernel.c"], "the drive setup")
 

@@ -40,6 +40,7 @@ from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
 import double_worm_drive
+from double_worm_drive.compiled import KERNEL_SOURCES
 from double_worm_drive.parameters import PARAMETERS
 from double_worm_drive.signals import CALCULATED, INPUTS, OUTPUTS
 
@@ -219,17 +220,19 @@ def _documentation_folder(target: Path) -> Path:
 
 
 #: Build-time files of the physics package, which no FMU ships: the header generators, the compiler
-#: driver and the native setup's test binding and sources.  The FMU runs only what it ships, so it
-#: cannot import them (tests/harness/cosim/test_claim_self_contained.py).
+#: driver and the native setup's test binding; of the C folder ``c/`` only the kernel's sources
+#: (KERNEL_SOURCES) are shipped.  The FMU runs only what it ships, so it cannot import the rest
+#: (tests/harness/cosim/test_claim_self_contained.py).
 BUILD_TIME_FILES = (Path("kernel/generate.py"), Path("kernel/generate_setup.py"), Path("kernel/toolchain.py"),
-                    Path("setup_compiled.py"), Path("kernel/drive_setup.c"), Path("kernel/drive_setup.h"))
+                    Path("setup_compiled.py"))
 
 
 def _shipped_files(package: Path) -> list[Path]:
     """The physics package's files that go into an FMU (relative paths): its run-time modules and the kernel's C."""
     return sorted(rel for rel in (p.relative_to(package) for p in package.rglob("*")
                                   if p.is_file() and "__pycache__" not in p.parts
-                                  and p.parts[len(package.parts)] not in ("slaves", "native")
+                                  and p.parts[len(package.parts)] != "slaves"
+                                  and (p.parts[len(package.parts)] != "c" or p.name in KERNEL_SOURCES)
                                   and p.suffix in (".py", ".c", ".h"))
                   if rel not in BUILD_TIME_FILES)
 
@@ -245,7 +248,7 @@ def shipped_names(package: Path, slave: Path) -> tuple[str, str]:
 
 
 def _compile_kernel(target: Path) -> Path | None:
-    """Compile the C kernel into ``target`` (the shipped package's ``kernel/``); None, with a message, if it cannot.
+    """Compile the C kernel into ``target`` (the shipped package's ``c/``); None, with a message, if it cannot.
 
     The library and its generated headers sit beside the C sources they came
     from.  Without a C compiler the FMU still works: ``solver.kernel = 'auto'``
@@ -277,7 +280,7 @@ def _build_pythonfmu(slave: Path, out: Path, package: Path, documentation: Path 
         (shipped / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(package / rel, shipped / rel)
     if compile_kernel:
-        _compile_kernel(shipped / "kernel")
+        _compile_kernel(shipped / "c")
     script = staging / f"{module_name}.py"
     text = re.sub(rf"(?m)^(\s*)(from|import) {re.escape(package.name)}\b", rf"\1\2 {package_name}",
                   slave.read_text())

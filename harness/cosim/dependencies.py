@@ -25,7 +25,7 @@ the next ``fmi2DoStep``.  Decided from the equations:
   So ``dependencies=""`` for every output.
 * **Controller** (``PositionController``): it samples its inputs at t_k and
   publishes what it computes from them at t_{k+1} (``slaves/PositionController.py``
-  ``do_step``; ``native/position_controller.c`` ``step``).  No output depends
+  ``do_step``; ``c/position_controller.c`` ``step``).  No output depends
   on a current input: the rule :data:`CONTROLLER_OUTPUT_RULE` covers every
   output, new ones included, unless :data:`CONTROLLER_OUTPUT_OVERRIDES` names it.
 

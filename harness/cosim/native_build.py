@@ -1,6 +1,6 @@
 """Native (plain C) FMI 2.0 co-simulation FMUs: a generic builder and ``PositionController.fmu``.
 
-The C sources live in ``double_worm_drive/native/``: ``fmi2_slave.h``/``.c``
+The C sources live in ``double_worm_drive/c/``: ``fmi2_slave.h``/``.c``
 is the model-independent FMI plumbing, each model is one C file that
 defines ``fs_model_definition`` (see the header).  A model's variable table
 is never written by hand: it is generated here, at build time, from the
@@ -52,13 +52,14 @@ from xml.etree import ElementTree as ET
 
 import double_worm_drive
 from double_worm_drive import controller_interface as ci
+from double_worm_drive.compiled import C_DIR
 from double_worm_drive.kernel import toolchain
 from double_worm_drive.kernel.toolchain import WIN64_CC, win64_compiler  # noqa: F401 - this module's API too
 
 from harness.cosim.build import patch_model_description
 
-#: The C sources of the native FMUs (plumbing and models).
-NATIVE_SOURCES = Path(double_worm_drive.__file__).resolve().parent / "native"
+#: The C sources of the native FMUs (plumbing and models), beside the kernel's.
+NATIVE_SOURCES = C_DIR
 #: The model-independent plumbing every native FMU is built from.
 PLUMBING = (NATIVE_SOURCES / "fmi2_slave.h", NATIVE_SOURCES / "fmi2_slave.c")
 #: Replaced by the content-derived GUID in the model description and the generated headers.
@@ -460,7 +461,7 @@ def build_native_controller(out_dir: Path, extra_cflags: Sequence[str] = (), win
     """Build ``out_dir/PositionController.fmu``, the controller in plain C; return its path."""
     return build_native_fmu(Path(out_dir) / "PositionController.fmu", "PositionController",
                             controller_model_description(),
-                            [*PLUMBING, NATIVE_SOURCES.parent / "kernel" / "twin_math.h",
+                            [*PLUMBING, NATIVE_SOURCES / "twin_math.h",
                              NATIVE_SOURCES / "industrial_servo.h", NATIVE_SOURCES / "industrial_servo.c",
                              NATIVE_SOURCES / "position_controller.c"],
                             generated={CONTROLLER_HEADER: controller_header()},

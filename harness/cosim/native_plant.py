@@ -1,10 +1,10 @@
 """Native (plain C) ``DoubleWormDrive.fmu``, and ``RotaryTableLoop.ssp`` wiring it to the native controller.
 
 The plant FMU is :mod:`harness.cosim.native_build`'s generic builder applied
-to ``double_worm_drive/native/double_worm_drive.c``: the FMI plumbing
-(``fmi2_slave.c``), the C setup (``kernel/drive_setup.c``: validation with
+to ``double_worm_drive/c/double_worm_drive.c``: the FMI plumbing
+(``fmi2_slave.c``), the C setup (``c/drive_setup.c``: validation with
 Python's messages, presets, constants, step rule, assembly, calculated
-values) and the stepping kernel (``kernel/drive_kernel.c``).  Nothing of it
+values) and the stepping kernel (``c/drive_kernel.c``).  Nothing of it
 needs Python at run time.
 
 It is a drop-in replacement for the pythonfmu plant of
@@ -70,8 +70,6 @@ from harness.cosim.native_build import (
     win64_compiler,
 )
 
-#: The C sources of the stepping kernel and the setup (``double_worm_drive/kernel/``).
-KERNEL_SOURCES_DIR = Path(double_worm_drive.__file__).resolve().parent / "kernel"
 #: The pythonfmu slave whose description, author, version and license the native plant repeats.
 PLANT_SLAVE = Path(double_worm_drive.__file__).resolve().parent / "slaves" / "DoubleWormDrive.py"
 PLANT_HEADER = "double_worm_drive_variables.h"
@@ -292,7 +290,7 @@ def plant_generated_headers() -> dict[str, str]:
 def plant_sources() -> list[Path]:
     """The hand-written C sources of the native plant (the generated headers come on top)."""
     return [*PLUMBING, NATIVE_SOURCES / "double_worm_drive.c",
-            *(KERNEL_SOURCES_DIR / n for n in ("drive_kernel.c", "drive_kernel.h", "twin_math.h", "drive_setup.c",
+            *(NATIVE_SOURCES / n for n in ("drive_kernel.c", "drive_kernel.h", "twin_math.h", "drive_setup.c",
                                                   "drive_setup.h"))]
 
 

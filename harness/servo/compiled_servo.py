@@ -1,7 +1,7 @@
 """The industrial servo's C twin in the harness's hot path: build, load, step, and a compiled loop.
 
-``native/industrial_servo.c`` follows ``double_worm_drive.control`` line for line (bit-identical,
-``tests/harness/servo/test_compiled_servo.py``); ``native/servo_loop.c`` runs one IPO period of servo
+``c/industrial_servo.c`` follows ``double_worm_drive.control`` line for line (bit-identical,
+``tests/harness/servo/test_compiled_servo.py``); ``c/servo_loop.c`` runs one IPO period of servo
 clocks around a plant FMU, calling the FMU binary's own fmi2GetReal / fmi2SetReal / fmi2DoStep.  The
 Python per servo clock is gone: :func:`run_compiled` calls C once per IPO period with the IPO set
 point.  ``harness.servo.loop._run_industrial`` is the reference path (fmpy, the Python servo) and
@@ -21,17 +21,12 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from double_worm_drive.compiled import C_DIR
 from double_worm_drive.control.feedforward import FeedForward
 from double_worm_drive.control.industrial import SERVO_MAX_CYCLES, ServoSettings
 
-import double_worm_drive
-
-NATIVE = Path(double_worm_drive.__file__).resolve().parent / "native"
-KERNEL = Path(double_worm_drive.__file__).resolve().parent / "kernel"
 SOURCES = ("industrial_servo.c", "servo_loop.c")
-HEADERS = ("industrial_servo.h",)
-#: The shared helper header of every C twin (in kernel/).
-SHARED_HEADERS = ("twin_math.h",)
+HEADERS = ("industrial_servo.h", "twin_math.h")
 #: Recorded columns after the inputs and outputs (servo_loop.c's row tail).
 TAIL = ("reference", "reference_speed", "measured", "u")
 _MAX_INTEGERS = 64  # SERVO_LOOP_MAX_INTEGERS of servo_loop.c
@@ -76,9 +71,7 @@ class PlantStruct(ctypes.Structure):
 def _digest() -> str:
     h = hashlib.sha256()
     for name in SOURCES + HEADERS:
-        h.update(name.encode() + b"\0" + (NATIVE / name).read_bytes())
-    for name in SHARED_HEADERS:
-        h.update(name.encode() + b"\0" + (KERNEL / name).read_bytes())
+        h.update(name.encode() + b"\0" + (C_DIR / name).read_bytes())
     return h.hexdigest()[:16]
 
 
@@ -110,7 +103,7 @@ def library() -> ctypes.PyDLL:
         folder.mkdir(parents=True, exist_ok=True)
         partial = folder / f"build-{os.getpid()}.so"
         try:
-            compile_shared_library([NATIVE / name for name in SOURCES], partial, include_dirs=[NATIVE, KERNEL],
+            compile_shared_library([C_DIR / name for name in SOURCES], partial, include_dirs=[C_DIR],
                                    extra_cflags=["-fvisibility=default"])
         except RuntimeError as exc:
             if "not found" in str(exc):

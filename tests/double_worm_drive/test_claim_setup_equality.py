@@ -1,4 +1,4 @@
-"""Claim: the native setup (kernel/drive_setup.c) constructs the drive bit for bit like ``DriveModel``.
+"""Claim: the native setup (c/drive_setup.c) constructs the drive bit for bit like ``DriveModel``.
 
 ``drive_setup.c`` is the C translation of what ``DriveModel(values)`` does at
 construction: ``parameters.validate``, the presets, ``constants.drive_constants``,

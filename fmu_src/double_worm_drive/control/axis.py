@@ -7,7 +7,7 @@ outputs.  ``controller.kind`` 0 and 1 are the 1 kHz baselines
 (:mod:`double_worm_drive.controller`: PID or P-PI cascade and a torque law),
 kind 2 the industrial servo (:mod:`.industrial`).  The pythonfmu slave and the
 harness both step this object, so the harness runs what the FMU runs; the C twin
-is ``native/position_controller.c``.  Standard library only.
+is ``c/position_controller.c``.  Standard library only.
 """
 from __future__ import annotations
 

@@ -14,7 +14,7 @@
   :func:`compile_shared` with their own flags.
 
 No FMU imports this module: the pythonfmu FMU ships the library it built
-(``kernel/``), and :mod:`..compiled` loads it.  Standard library only.
+(``c/``), and :mod:`..compiled` loads it.  Standard library only.
 """
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ import subprocess
 from pathlib import Path
 from typing import Sequence
 
-from ..compiled import KERNEL_DIR, KERNEL_SOURCES, library_filename
+from ..compiled import C_DIR, KERNEL_SOURCES, library_filename
 from . import generate
 
 __all__ = ["KERNEL_CFLAGS", "WIN64_CC", "CompilerNotFound", "KernelBuildError", "build_kernel", "compile_library",
@@ -103,7 +103,7 @@ def build_kernel(out_dir: Path) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
     generate.write_headers(out_dir)
     for name in KERNEL_SOURCES:
-        shutil.copyfile(KERNEL_DIR / name, out_dir / name)
+        shutil.copyfile(C_DIR / name, out_dir / name)
     return compile_library(out_dir / library_filename(), [out_dir / "drive_kernel.c"], "the drive kernel")
 
 

@@ -1,4 +1,4 @@
-"""The native (plain C) PositionController.fmu (harness/cosim/native_build.py, double_worm_drive/native/).
+"""The native (plain C) PositionController.fmu (harness/cosim/native_build.py, double_worm_drive/c/).
 
 It must be the pythonfmu controller without Python: the same variables, the same outputs bit for
 bit (same operations in the same order, -ffp-contract=off, the same libm), every illegal FMI call

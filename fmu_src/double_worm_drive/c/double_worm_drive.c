@@ -1,7 +1,7 @@
 /* DoubleWormDrive: the double worm-gear anti-backlash rotary-table drive on fmi2_slave, in plain C.
  *
  * The native twin of the pythonfmu slave (slaves/DoubleWormDrive.py) with solver.kernel = 'compiled':
- *   - fmi2ExitInitializationMode (initialize) is DriveModel(values) in C: kernel/drive_setup.c validates
+ *   - fmi2ExitInitializationMode (initialize) is DriveModel(values) in C: c/drive_setup.c validates
  *     the parameters with Python's messages, applies the preset, derives the constants, chooses the
  *     internal step (refusing one above RK4's stability limit), assembles the preloaded start state and
  *     computes energy_reference and signals.calculated_values;
