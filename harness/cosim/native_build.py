@@ -70,9 +70,10 @@ CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fvisibil
 PLATFORM = "linux64"
 #: Flags of the win64 build.  Only the fmi2 functions are exported (``DRIVE_API`` empty: the kernel's
 #: ctypes exports stay inside), libgcc is linked in, so the DLL needs only KERNEL32 and msvcrt, and the
-#: symbol table is stripped (-s).
+#: symbol table is stripped (-s).  mingw's C99 printf prints numbers as glibc and Python do (two-digit
+#: exponents, "inf": twin_math.h's number_text).
 WIN64_CFLAGS = ("-O2", "-shared", "-std=c99", "-ffp-contract=off", "-Wall", "-Wextra", "-DDRIVE_API=",
-                "-static-libgcc", "-s")
+                "-D__USE_MINGW_ANSI_STDIO=1", "-static-libgcc", "-s")
 #: Where ``python -m harness build`` writes the native FMUs (the pythonfmu ones go in ``dist/``).
 DEFAULT_NATIVE_OUT = Path("dist") / "native"
 #: The pythonfmu slave whose description, author, version and license the native controller repeats.

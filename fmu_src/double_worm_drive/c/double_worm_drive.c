@@ -27,7 +27,6 @@
 #include "drive_setup.h"
 #include "double_worm_drive_variables.h"
 
-#define NUMBER_CHARS 32
 /* "invalid parameters: " and a message of drive_setup.c (fs_log shortens it to FS_MESSAGE_MAX). */
 #define MESSAGE_CHARS (DRIVE_SETUP_MESSAGE_MAX + 32)
 
@@ -38,12 +37,6 @@ typedef struct {
     double x[DRIVE_MAX_STATES], slip[DRIVE_MAX_SLIPS];
     double h, omega_max, energy_reference;
 } dwd_data;
-
-/* parameters.value_text of a float: the format of every number in the model's messages. */
-static const char *number_text(char out[NUMBER_CHARS], double x) {
-    drive_setup_number_text(x, out, NUMBER_CHARS);
-    return out;
-}
 
 /* Python's round(x) for a finite x >= 0: nearest integer, ties to even (independent of the FPU mode). */
 static double round_half_even(double x) {
@@ -206,7 +199,7 @@ static fmi2Status step(fs_instance *fi, fmi2Real t, fmi2Real step_size) {
     dwd_data *m = (dwd_data *)fi->data;
     const dwd_values *v = &m->values;
     const double inputs[3] = {v->motorA_torque, v->motorB_torque, v->table_loadTorque};
-    char a[NUMBER_CHARS], b[NUMBER_CHARS], c[NUMBER_CHARS];
+    char a[TWIN_NUMBER_CHARS], b[TWIN_NUMBER_CHARS], c[TWIN_NUMBER_CHARS];
     double hh;
     long n;
     int i, status;
@@ -226,7 +219,7 @@ static fmi2Status step(fs_instance *fi, fmi2Real t, fmi2Real step_size) {
         return fmi2Error;
     }
     if (substeps(m->h, step_size, &n, &hh) != 0) {
-        char d[NUMBER_CHARS], e[NUMBER_CHARS];
+        char d[TWIN_NUMBER_CHARS], e[TWIN_NUMBER_CHARS];
         /* integrator.too_many_substeps_message, word for word */
         fs_log(fi, fmi2Error, "doStep at t = %s s, step %s s: communication step size %s s needs more than "
                "MAX_SUBSTEPS = %ld internal steps of %s s, the most one step may take; split it into steps of at "

@@ -49,8 +49,6 @@
  * The assembly solve calls drive_kernel.c's derivatives() with equations.derivatives'
  * friction_override.
  */
-/* mingw: C99 printf (two-digit exponents, "inf"), as glibc and Python print numbers */
-#define __USE_MINGW_ANSI_STDIO 1
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -147,26 +145,10 @@ static void put_int(text *t, long long v)
 
 /* --- parameters.value_text: the one format of a value in a message ---------------------- */
 
-/* A number as "%.17g" (17 significant digits, exact for every double, as Python's format(x, '.17g')),
- * "nan" whatever its sign, "inf" and "-inf" whatever the C library, and '.' whatever the locale's radix. */
 static void put_number(text *t, double x)
 {
-    char buf[40];
-    const char *s;
-    if (isnan(x) || isinf(x)) {
-        put(t, isnan(x) ? "nan" : x > 0.0 ? "inf" : "-inf");
-        return;
-    }
-    snprintf(buf, sizeof buf, "%.17g", x);
-    for (s = buf; *s != '\0'; ++s) {
-        if ((*s >= '0' && *s <= '9') || *s == '-' || *s == '+' || *s == 'e') {
-            put_char(t, *s);
-        } else {  /* the radix character, perhaps several bytes: a digit always follows it */
-            put_char(t, '.');
-            while (s[1] != '\0' && !(s[1] >= '0' && s[1] <= '9'))
-                ++s;
-        }
-    }
+    char buf[TWIN_NUMBER_CHARS];
+    put(t, number_text(buf, x));
 }
 
 size_t drive_setup_number_text(double x, char *out, size_t n)

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "fmi2_slave.h"
+#include "twin_math.h" /* number_text: parameters.value_text of a number */
 
 #define FS_MAGIC 0x46533249u /* marks a live instance: a freed or foreign pointer is refused, best effort */
 #define FS_STATE_MAGIC "FS2STATE"
@@ -110,16 +111,6 @@ static fmi2Status refuse(fs_instance *fi, const char *format, ...) {
     return fmi2Error;
 }
 
-const char *fs_format_real(char buffer[FS_REAL_CHARS], double x) {
-    int precision;
-    for (precision = 15; precision < 17; precision++) {
-        snprintf(buffer, FS_REAL_CHARS, "%.*g", precision, x);
-        if (strtod(buffer, NULL) == x) return buffer;
-    }
-    snprintf(buffer, FS_REAL_CHARS, "%.17g", x);
-    return buffer;
-}
-
 /* ---- instance checks ------------------------------------------------------------------------------ */
 
 /* The instance behind c if `function` may be called in its phase; NULL (after logging) otherwise. */
@@ -205,15 +196,15 @@ static void apply_start_values(fs_instance *fi) {
 }
 
 static void range_text(const fs_variable *v, char *out, size_t n) {
-    char lo[FS_REAL_CHARS], hi[FS_REAL_CHARS];
+    char lo[TWIN_NUMBER_CHARS], hi[TWIN_NUMBER_CHARS];
     if (v->type == FS_INTEGER) {
         if (v->range & FS_HAS_MIN) snprintf(lo, sizeof lo, "%.0f", v->min); else strcpy(lo, "-inf");
         if (v->range & FS_HAS_MAX) snprintf(hi, sizeof hi, "%.0f", v->max); else strcpy(hi, "inf");
         snprintf(out, n, "integers %s ... %s", lo, hi);
         return;
     }
-    fs_format_real(lo, v->min);
-    fs_format_real(hi, v->max);
+    number_text(lo, v->min);
+    number_text(hi, v->max);
     switch (v->range & (FS_HAS_MIN | FS_HAS_MAX)) {
     case FS_HAS_MIN: snprintf(out, n, "%s %s", v->range & FS_MIN_EXCLUSIVE ? ">" : ">=", lo); break;
     case FS_HAS_MAX: snprintf(out, n, "<= %s", hi); break;
@@ -226,7 +217,7 @@ static void range_text(const fs_variable *v, char *out, size_t n) {
 /* Is `value` acceptable for parameter or input v?  Logs the cause (prefixed by `where`) if not. */
 static fmi2Status check_value(fs_instance *fi, const char *where, const fs_variable *v, const void *value) {
     const char *what = causality_names[v->causality];
-    char text[FS_REAL_CHARS], allowed[96];
+    char text[TWIN_NUMBER_CHARS], allowed[96];
     double x;
     int bad = 0;
     if (v->type == FS_STRING) {
@@ -241,7 +232,7 @@ static fmi2Status check_value(fs_instance *fi, const char *where, const fs_varia
     x = v->type == FS_REAL ? *(const fmi2Real *)value : (double)*(const fmi2Integer *)value;
     if (v->type == FS_REAL && !isfinite(x)) {
         if (v->causality == FS_INPUT)
-            return refuse(fi, "%s: input %s = %s [%s] is not finite", where, v->name, fs_format_real(text, x),
+            return refuse(fi, "%s: input %s = %s [%s] is not finite", where, v->name, number_text(text, x),
                           UNIT(v));
         bad = 1;
     }
@@ -250,7 +241,7 @@ static fmi2Status check_value(fs_instance *fi, const char *where, const fs_varia
     if (bad) {
         range_text(v, allowed, sizeof allowed);
         if (v->type == FS_INTEGER) snprintf(text, sizeof text, "%d", *(const fmi2Integer *)value);
-        else fs_format_real(text, x);
+        else number_text(text, x);
         return refuse(fi, "%s: %s %s = %s [%s] out of range; allowed: %s", where, what, v->name, text, UNIT(v),
                       allowed);
     }
@@ -293,18 +284,23 @@ static fmi2Status check_settable(fs_instance *fi, const char *function, const fs
     return fmi2OK;
 }
 
+/* The variable `vr` if it has `type`; NULL (after logging) otherwise. */
+static const fs_variable *typed(fs_instance *fi, const char *function, fs_type type, fmi2ValueReference vr) {
+    const fs_variable *v = find(fi->model, vr);
+    if (!v) return refuse(fi, "%s: unknown value reference %u", function, vr), NULL;
+    if (v->type != type)
+        return refuse(fi, "%s: variable %s (value reference %u) has type %s, not %s", function, v->name, vr,
+                      type_names[v->type], type_names[type]), NULL;
+    return v;
+}
+
 static fmi2Status get_values(fmi2Component c, const char *function, fs_type type, const fmi2ValueReference vr[],
                              size_t nvr, void *value) {
     size_t i, size = type_size(type);
     BEGIN(function, GET_PHASES);
     if (nvr && (!vr || !value)) return refuse(fi, "%s: NULL value-reference or value array", function);
-    for (i = 0; i < nvr; i++) {
-        const fs_variable *v = find(fi->model, vr[i]);
-        if (!v) return refuse(fi, "%s: unknown value reference %u", function, vr[i]);
-        if (v->type != type)
-            return refuse(fi, "%s: variable %s (value reference %u) has type %s, not %s", function, v->name, vr[i],
-                          type_names[v->type], type_names[type]);
-    }
+    for (i = 0; i < nvr; i++)
+        if (!typed(fi, function, type, vr[i])) return fmi2Error;
     for (i = 0; i < nvr; i++) {
         const fs_variable *v = find(fi->model, vr[i]);
         if (v->get && FAILED(v->get(fi, v, (char *)value + i * size))) return fmi2Error;
@@ -320,12 +316,8 @@ static fmi2Status set_values(fmi2Component c, const char *function, fs_type type
     if (nvr && (!vr || !value)) return refuse(fi, "%s: NULL value-reference or value array", function);
     /* All or nothing: check every element before storing any. */
     for (i = 0; i < nvr; i++) {
-        const fs_variable *v = find(fi->model, vr[i]);
-        if (!v) return refuse(fi, "%s: unknown value reference %u", function, vr[i]);
-        if (v->type != type)
-            return refuse(fi, "%s: variable %s (value reference %u) has type %s, not %s", function, v->name, vr[i],
-                          type_names[v->type], type_names[type]);
-        if (FAILED(check_settable(fi, function, v))) return fmi2Error;
+        const fs_variable *v = typed(fi, function, type, vr[i]);
+        if (!v || FAILED(check_settable(fi, function, v))) return fmi2Error;
         if (FAILED(check_value(fi, function, v, (const char *)value + i * size))) return fmi2Error;
     }
     for (i = 0; i < nvr; i++) {
@@ -517,14 +509,14 @@ void fmi2FreeInstance(fmi2Component c) {
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
-    char a[FS_REAL_CHARS], b[FS_REAL_CHARS];
+    char a[TWIN_NUMBER_CHARS], b[TWIN_NUMBER_CHARS];
     BEGIN("fmi2SetupExperiment", FS_INSTANTIATED);
     (void)toleranceDefined;
     (void)tolerance;
-    if (!isfinite(startTime)) return refuse(fi, "fmi2SetupExperiment: start time %s is not finite", fs_format_real(a, startTime));
+    if (!isfinite(startTime)) return refuse(fi, "fmi2SetupExperiment: start time %s is not finite", number_text(a, startTime));
     if (stopTimeDefined && !(isfinite(stopTime) && stopTime >= startTime))
         return refuse(fi, "fmi2SetupExperiment: stop time %s s must be finite and not before the start time %s s",
-                      fs_format_real(a, stopTime), fs_format_real(b, startTime));
+                      number_text(a, stopTime), number_text(b, startTime));
     fi->time = fi->start_time = startTime;
     fi->stop_time_defined = stopTimeDefined != fmi2False;
     fi->stop_time = stopTimeDefined ? stopTime : 0.0;
@@ -774,20 +766,20 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     fmi2Real t = currentCommunicationPoint, h = communicationStepSize;
-    char a[FS_REAL_CHARS], b[FS_REAL_CHARS];
+    char a[TWIN_NUMBER_CHARS], b[TWIN_NUMBER_CHARS];
     fmi2Status status;
     BEGIN("fmi2DoStep", FS_STEP_COMPLETE);
     (void)noSetFMUStatePriorToCurrentPoint;
     if (!isfinite(h) || !(h > 0.0))
         return refuse(fi, "fmi2DoStep at t = %s s: communication step size %s s must be finite and positive",
-                      fs_format_real(a, t), fs_format_real(b, h));
+                      number_text(a, t), number_text(b, h));
     /* The host may compute t as t0 + k h while the FMU adds h: allow a few roundings, not a lost step. */
     if (!isfinite(t) || !(fabs(t - fi->time) <= 1e-6 * h + 8 * DBL_EPSILON * fabs(t)))
-        return refuse(fi, "fmi2DoStep: communication point t = %s s is not the FMU's time %s s", fs_format_real(a, t),
-                      fs_format_real(b, fi->time));
+        return refuse(fi, "fmi2DoStep: communication point t = %s s is not the FMU's time %s s", number_text(a, t),
+                      number_text(b, fi->time));
     if (fi->stop_time_defined && t + h > fi->stop_time + 1e-6 * h + 8 * DBL_EPSILON * fabs(fi->stop_time))
-        return refuse(fi, "fmi2DoStep at t = %s s: the step ends after the stop time %s s", fs_format_real(a, t),
-                      fs_format_real(b, fi->stop_time));
+        return refuse(fi, "fmi2DoStep at t = %s s: the step ends after the stop time %s s", number_text(a, t),
+                      number_text(b, fi->stop_time));
     memcpy(fi->backup, fi->data, fi->model->data_size);
     status = fi->model->step ? fi->model->step(fi, t, h) : fmi2OK;
     if (!FAILED(status)) {
@@ -808,44 +800,31 @@ fmi2Status fmi2CancelStep(fmi2Component c) {
     return refuse(fi, "fmi2CancelStep: no step in progress (this FMU steps synchronously)");
 }
 
-/* Status inquiries: fmi2Discard where the information does not exist (FMI 2.0, section 4.2.3). */
-static fmi2Status status_kind(fs_instance *fi, const char *function, fmi2StatusKind s, const void *value) {
+/* Status inquiries: fmi2Discard where the information does not exist (FMI 2.0, section 4.2.3).  The Real
+ * getter answers fmi2LastSuccessfulTime into last_time, the Boolean one fmi2Terminated into terminated. */
+static fmi2Status get_status(fmi2Component c, const char *function, fmi2StatusKind s, const void *value,
+                             fmi2Real *last_time, fmi2Boolean *terminated) {
+    BEGIN(function, STATUS_PHASES);
     if (!value) return refuse(fi, "%s: NULL value pointer", function);
     if (s != fmi2DoStepStatus && s != fmi2PendingStatus && s != fmi2LastSuccessfulTime && s != fmi2Terminated)
         return refuse(fi, "%s: unknown status kind %d", function, (int)s);
-    return fmi2OK;
+    if (last_time && s == fmi2LastSuccessfulTime) return *last_time = fi->time, fmi2OK;
+    if (terminated && s == fmi2Terminated) return *terminated = fmi2False, fmi2OK; /* never asks to end */
+    return fmi2Discard;
 }
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
-    BEGIN("fmi2GetStatus", STATUS_PHASES);
-    if (FAILED(status_kind(fi, "fmi2GetStatus", s, value))) return fmi2Error;
-    return fmi2Discard;
+    return get_status(c, "fmi2GetStatus", s, value, NULL, NULL);
 }
-
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    BEGIN("fmi2GetRealStatus", STATUS_PHASES);
-    if (FAILED(status_kind(fi, "fmi2GetRealStatus", s, value))) return fmi2Error;
-    if (s != fmi2LastSuccessfulTime) return fmi2Discard;
-    *value = fi->time;
-    return fmi2OK;
+    return get_status(c, "fmi2GetRealStatus", s, value, value, NULL);
 }
-
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-    BEGIN("fmi2GetIntegerStatus", STATUS_PHASES);
-    if (FAILED(status_kind(fi, "fmi2GetIntegerStatus", s, value))) return fmi2Error;
-    return fmi2Discard;
+    return get_status(c, "fmi2GetIntegerStatus", s, value, NULL, NULL);
 }
-
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    BEGIN("fmi2GetBooleanStatus", STATUS_PHASES);
-    if (FAILED(status_kind(fi, "fmi2GetBooleanStatus", s, value))) return fmi2Error;
-    if (s != fmi2Terminated) return fmi2Discard;
-    *value = fmi2False; /* the FMU never asks to end the simulation */
-    return fmi2OK;
+    return get_status(c, "fmi2GetBooleanStatus", s, value, NULL, value);
 }
-
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-    BEGIN("fmi2GetStringStatus", STATUS_PHASES);
-    if (FAILED(status_kind(fi, "fmi2GetStringStatus", s, value))) return fmi2Error;
-    return fmi2Discard;
+    return get_status(c, "fmi2GetStringStatus", s, value, NULL, NULL);
 }

@@ -60,8 +60,6 @@ typedef enum { FS_CONSTANT, FS_FIXED, FS_TUNABLE, FS_DISCRETE, FS_CONTINUOUS } f
 /* Strings live inside the model's data (so that states stay flat): char name[FS_STRING_MAX]. */
 #define FS_STRING_MAX 256
 #define FS_MESSAGE_MAX 1024
-/* Enough for the shortest round-trip text of any double (fs_format_real). */
-#define FS_REAL_CHARS 32
 
 /* Log categories: X(enum, name, description).  native_build.py reads this list for <LogCategories>. */
 #define FS_LOG_CATEGORIES(X) \
@@ -158,8 +156,5 @@ void fs_log(fs_instance *fi, fmi2Status status, const char *format, ...)
     __attribute__((format(printf, 3, 4)))
 #endif
     ;
-
-/* Shortest text that reads back as the same double ("0.001", not "0.00100000000000000002"). */
-const char *fs_format_real(char buffer[FS_REAL_CHARS], double x);
 
 #endif

@@ -176,14 +176,14 @@ static fmi2Status initialize(fs_instance *fi) {
 static fmi2Status step_servo(fs_instance *fi, pc_data *m, double t) {
     pc_values *v = &m->values;
     double ref, v_ref, ta, tb;
-    char a[FS_REAL_CHARS], b[FS_REAL_CHARS], c[FS_REAL_CHARS];
+    char a[TWIN_NUMBER_CHARS], b[TWIN_NUMBER_CHARS], c[TWIN_NUMBER_CHARS];
     reference(v->reference_source, t, v->reference_angle, v->reference_speed, v->reference_amplitude,
               v->reference_frequency, v->reference_startTime, &ref, &v_ref);
     servo_step(&m->servo, ref, v_ref, v->motorA_angle, v->motorB_angle, v->table_angle, &ta, &tb);
     if (!isfinite(ta) || !isfinite(tb) || !isfinite(m->servo.reference) || !isfinite(m->servo.error)) {
         fs_log(fi, fmi2Error, "doStep at t = %s s: the servo computed a non-finite value (torques %s, %s N.m): an "
-               "input or parameter is beyond its physical range", fs_format_real(a, t), fs_format_real(b, ta),
-               fs_format_real(c, tb));
+               "input or parameter is beyond its physical range", number_text(a, t), number_text(b, ta),
+               number_text(c, tb));
         return fmi2Error;
     }
     v->motorA_torque = ta;
@@ -200,11 +200,11 @@ static fmi2Status step(fs_instance *fi, fmi2Real t, fmi2Real h) {
     pc_values *v = &m->values;
     double dt = v->controller_sampleTime, n = v->drive_totalRatio, motor, measured, ref, v_ref, e, u, ta, tb;
     int counts = v->encoder_motorCounts;
-    char a[FS_REAL_CHARS], b[FS_REAL_CHARS], c[FS_REAL_CHARS], c2[FS_REAL_CHARS];
+    char a[TWIN_NUMBER_CHARS], b[TWIN_NUMBER_CHARS], c[TWIN_NUMBER_CHARS], c2[TWIN_NUMBER_CHARS];
     if (!(fabs(h - dt) <= 1e-9 * dt)) {
         fs_log(fi, fmi2Error, "doStep at t = %s s: communication step %s s differs from controller.sampleTime = %s s "
-               "(the controller is discretised at its sample time)", fs_format_real(a, t), fs_format_real(b, h),
-               fs_format_real(c, dt));
+               "(the controller is discretised at its sample time)", number_text(a, t), number_text(b, h),
+               number_text(c, dt));
         return fmi2Error;
     }
     if (m->kind == 2) return step_servo(fi, m, t);
@@ -222,7 +222,7 @@ static fmi2Status step(fs_instance *fi, fmi2Real t, fmi2Real h) {
          * 5e-324): refuse the step; the plumbing restores the state of its start */
         fs_log(fi, fmi2Error, "doStep at t = %s s: the controller computed a non-finite value (measured angle "
                "%s rad, error %s rad, torque demand %s N.m): an input or parameter is beyond its physical range",
-               fs_format_real(a, t), fs_format_real(b, measured), fs_format_real(c, e), fs_format_real(c2, u));
+               number_text(a, t), number_text(b, measured), number_text(c, e), number_text(c2, u));
         return fmi2Error;
     }
     v->motorA_torque = ta;

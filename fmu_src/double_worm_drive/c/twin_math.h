@@ -25,6 +25,7 @@
 #include <errno.h>
 #include <float.h>
 #include <math.h>
+#include <stdio.h>
 
 #if FLT_EVAL_METHOD != 0
 #error "the C twins need double expressions evaluated in double precision (SSE2 on x86)"
@@ -144,6 +145,34 @@ static inline double quantize(double angle, int counts_per_rev)
 {
     double inc = TWIN_TWO_PI / counts_per_rev;
     return inc * floor(angle / inc + 0.5);
+}
+
+/* Bytes of number_text's buffer: "-1.2345678901234567e-308" and its NUL fit. */
+#define TWIN_NUMBER_CHARS 32
+
+/* parameters.value_text of a float, the one format of a number in a message, into buf; returns buf.
+ * format(x, '.17g') is C's "%.17g" (17 significant digits, exact for every double): "nan" whatever its
+ * sign, "inf" and "-inf" whatever the C library, and '.' whatever the locale's radix.  (The win64
+ * build defines __USE_MINGW_ANSI_STDIO, for C99 two-digit exponents.) */
+static inline const char *number_text(char buf[TWIN_NUMBER_CHARS], double x)
+{
+    char raw[TWIN_NUMBER_CHARS];
+    const char *s;
+    size_t j = 0;
+    if (isnan(x) || isinf(x))
+        return snprintf(buf, TWIN_NUMBER_CHARS, "%s", isnan(x) ? "nan" : x > 0.0 ? "inf" : "-inf"), buf;
+    snprintf(raw, sizeof raw, "%.17g", x);
+    for (s = raw; *s != '\0'; ++s) {
+        if ((*s >= '0' && *s <= '9') || *s == '-' || *s == '+' || *s == 'e') {
+            buf[j++] = *s;
+        } else {  /* the radix character, perhaps several bytes: a digit always follows it */
+            buf[j++] = '.';
+            while (s[1] != '\0' && !(s[1] >= '0' && s[1] <= '9'))
+                ++s;
+        }
+    }
+    buf[j] = '\0';
+    return buf;
 }
 
 #endif /* TWIN_MATH_H */
