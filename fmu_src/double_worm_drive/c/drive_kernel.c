@@ -188,12 +188,7 @@ int gear_mesh(const drive_constants *k, double thp, double wp, double th2, doubl
         mesh->load_p = P * r1;
         mesh->load_2 = -(P * r2);
     }
-    mesh->P = P;
-    mesh->f = f;
-    mesh->state = state;
-    mesh->K = K;
-    mesh->psi = psi;
-    mesh->delta = delta;
+    mesh->P = P, mesh->f = f, mesh->state = state, mesh->K = K, mesh->psi = psi, mesh->delta = delta;
     return status;
 }
 

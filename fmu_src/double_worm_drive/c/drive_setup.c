@@ -391,28 +391,31 @@ static int check(int index, const drive_value *value, text *msg)
 
 int drive_setup_validate(const drive_parameters_values *p, char *message, size_t n)
 {
+    static const int at_least[2][2] = {
+        {DRIVE_PARAM_WORM_STATIC_FRICTION_COEFFICIENT, DRIVE_PARAM_WORM_FRICTION_COEFFICIENT},
+        {DRIVE_PARAM_TABLE_STATIC_TORQUE, DRIVE_PARAM_TABLE_COULOMB_TORQUE}};
     text msg;
     int i, status;
     text_init(&msg, message, n);
     for (i = 0; i < DRIVE_N_PARAMETERS; ++i)
         if ((status = check(i, value_at(p, i), &msg)) != DRIVE_SETUP_OK)
             return status;
-    /* every numeric value is a number now */
-    if (num(&p->worm_staticFrictionCoefficient) < num(&p->worm_frictionCoefficient)) {
-        put(&msg, "parameter worm.staticFrictionCoefficient = ");
-        put_value_text(&msg, &p->worm_staticFrictionCoefficient);
-        put(&msg, " is below worm.frictionCoefficient = ");
-        put_value_text(&msg, &p->worm_frictionCoefficient);
-        put(&msg, "; allowed: >= worm.frictionCoefficient");
-        return DRIVE_SETUP_VALUE_ERROR;
-    }
-    if (num(&p->table_staticTorque) < num(&p->table_coulombTorque)) {
-        put(&msg, "parameter table.staticTorque = ");
-        put_value_text(&msg, &p->table_staticTorque);
-        put(&msg, " is below table.coulombTorque = ");
-        put_value_text(&msg, &p->table_coulombTorque);
-        put(&msg, "; allowed: >= table.coulombTorque");
-        return DRIVE_SETUP_VALUE_ERROR;
+    /* every numeric value is a number now: a static friction may not be below its sliding one */
+    for (i = 0; i < 2; ++i) {
+        const int high = at_least[i][0], low = at_least[i][1];
+        if (num(value_at(p, high)) < num(value_at(p, low))) {
+            put(&msg, "parameter ");
+            put(&msg, drive_parameters[high].name);
+            put(&msg, " = ");
+            put_value_text(&msg, value_at(p, high));
+            put(&msg, " is below ");
+            put(&msg, drive_parameters[low].name);
+            put(&msg, " = ");
+            put_value_text(&msg, value_at(p, low));
+            put(&msg, "; allowed: >= ");
+            put(&msg, drive_parameters[low].name);
+            return DRIVE_SETUP_VALUE_ERROR;
+        }
     }
     if (p->worm_rigid.integer && num(&p->drive_mode) == 1.0 && num(&p->preload_assemblyForce) != 0.0) {
         put(&msg, "parameter preload.assemblyForce = ");
@@ -651,53 +654,24 @@ static void drive_constants_of(const drive_parameters_values *p, drive_constants
         }
     }
 
-    k->mode = mode;
-    k->rigid = rigid;
-    k->n_chains = n_chains;
-    k->r1 = r1;
-    k->r2 = r2;
-    k->rho = rho;
-    k->z1 = py_int(&p->gear_pinionTeeth);
-    k->k_m = k_m;
-    k->k_n = k_n;
-    k->phi_k = num(&p->mesh_stiffnessPhase);
-    k->b = num(&p->mesh_backlash);
-    k->damping_in_gap = p->mesh_dampingInGap.integer != 0;
-    k->energy_consistent = p->mesh_energyConsistent.integer != 0;
-    k->i_w = i_w;
-    k->r_wh = r_wh;
-    k->lam = lam;
-    k->alpha_n = alpha_n;
-    k->a = a;
-    k->r_w = r_w;
-    k->rc = rc;
-    k->sl = sl;
+    /* DriveConstants(...) keyword by keyword, in the order and the lines of constants.drive_constants */
+    k->mode = mode, k->rigid = rigid, k->n_chains = n_chains;
+    k->r1 = r1, k->r2 = r2, k->rho = rho, k->z1 = py_int(&p->gear_pinionTeeth), k->k_m = k_m, k->k_n = k_n;
+    k->phi_k = num(&p->mesh_stiffnessPhase), k->b = num(&p->mesh_backlash);
+    k->damping_in_gap = p->mesh_dampingInGap.integer != 0, k->energy_consistent = p->mesh_energyConsistent.integer != 0;
+    k->i_w = i_w, k->r_wh = r_wh, k->lam = lam, k->alpha_n = alpha_n, k->a = a, k->r_w = r_w, k->rc = rc, k->sl = sl;
     k->inv_normal = inv_normal;
-    k->mu = num(&p->worm_frictionCoefficient);
-    k->mu_s = mu_s;
-    k->v_st = num(&p->worm_stribeckVelocity);
-    k->k_s = k_s;
-    k->k_w = k_w;
-    k->b_w = num(&p->worm_backlash);
-    k->k_ax = k_ax;
-    k->m_w = m_w;
-    k->J_m = J_m;
+    k->mu = num(&p->worm_frictionCoefficient), k->mu_s = mu_s, k->v_st = num(&p->worm_stribeckVelocity), k->k_s = k_s;
+    k->k_w = k_w, k->b_w = num(&p->worm_backlash), k->k_ax = k_ax, k->m_w = m_w, k->J_m = J_m;
     k->c_motor = num(&p->motor_viscousDamping);
     k->F0 = preloaded ? num(&p->preload_assemblyForce) : 0.0;
     k->k_p = preloaded ? num(&p->preload_stiffness) : 0.0;
     k->worm_friction = mu_s > 0.0 && !rigid;
-    k->I_t = I_t;
-    k->T_c = num(&p->table_coulombTorque);
-    k->T_s = num(&p->table_staticTorque);
-    k->w_st = num(&p->table_stribeckSpeed);
-    k->c_tv = num(&p->table_viscousDamping);
-    k->k_t = k_t;
+    k->I_t = I_t, k->T_c = num(&p->table_coulombTorque), k->T_s = num(&p->table_staticTorque);
+    k->w_st = num(&p->table_stribeckSpeed), k->c_tv = num(&p->table_viscousDamping), k->k_t = k_t;
     k->table_friction = num(&p->table_staticTorque) > 0.0;
-    k->I_p = I_p;
-    k->m_e = m_e;
-    k->c_mesh = 2.0 * num(&p->mesh_dampingRatio) * math_sqrt(k_m * m_e, err);
-    k->w1 = fdiv(I_p, I_p + I_t_ref, err);
-    k->w2r = fdiv(I_t_ref, I_p + I_t_ref, err) * rho;
+    k->I_p = I_p, k->m_e = m_e, k->c_mesh = 2.0 * num(&p->mesh_dampingRatio) * math_sqrt(k_m * m_e, err);
+    k->w1 = fdiv(I_p, I_p + I_t_ref, err), k->w2r = fdiv(I_t_ref, I_p + I_t_ref, err) * rho;
     k->c_w = 2.0 * num(&p->worm_meshDampingRatio) * math_sqrt(k_w * m_ew, err);
     k->c_ax = 2.0 * num(&p->worm_axialDampingRatio) * math_sqrt(k_ax * m_w, err);
     k->c_s = 2.0 * num(&p->worm_frictionDampingRatio) * math_sqrt(k_s * m_s, err);
