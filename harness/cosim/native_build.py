@@ -53,7 +53,7 @@ from xml.etree import ElementTree as ET
 import double_worm_drive
 from double_worm_drive import controller_interface as ci
 from double_worm_drive.compiled import C_DIR
-from double_worm_drive.kernel import toolchain
+from double_worm_drive.kernel import generate, toolchain
 from double_worm_drive.kernel.toolchain import WIN64_CC, win64_compiler  # noqa: F401 - this module's API too
 
 from harness.cosim.build import patch_model_description
@@ -465,7 +465,8 @@ def build_native_controller(out_dir: Path, extra_cflags: Sequence[str] = (), win
                             [*PLUMBING, NATIVE_SOURCES / "twin_math.h",
                              NATIVE_SOURCES / "industrial_servo.h", NATIVE_SOURCES / "industrial_servo.c",
                              NATIVE_SOURCES / "position_controller.c"],
-                            generated={CONTROLLER_HEADER: controller_header()},
+                            generated={CONTROLLER_HEADER: controller_header(),
+                                       "servo_settings.h": generate.servo_settings_header()},
                             documentation=controller_documentation(), extra_cflags=extra_cflags, win64=win64)
 
 

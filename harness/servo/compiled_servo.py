@@ -24,6 +24,7 @@ import numpy as np
 from double_worm_drive.compiled import C_DIR
 from double_worm_drive.control.feedforward import FeedForward
 from double_worm_drive.control.industrial import SERVO_MAX_CYCLES, ServoSettings
+from double_worm_drive.kernel.generate import servo_settings_header
 
 SOURCES = ("industrial_servo.c", "servo_loop.c")
 HEADERS = ("industrial_servo.h", "twin_math.h")
@@ -72,6 +73,7 @@ def _digest() -> str:
     h = hashlib.sha256()
     for name in SOURCES + HEADERS:
         h.update(name.encode() + b"\0" + (C_DIR / name).read_bytes())
+    h.update(b"servo_settings.h\0" + servo_settings_header().encode())
     return h.hexdigest()[:16]
 
 
@@ -102,8 +104,11 @@ def library() -> ctypes.PyDLL:
     if not path.is_file():
         folder.mkdir(parents=True, exist_ok=True)
         partial = folder / f"build-{os.getpid()}.so"
+        header = folder / f"servo_settings-{os.getpid()}.h"
+        header.write_text(servo_settings_header(), encoding="utf-8")
+        os.replace(header, folder / "servo_settings.h")  # the generated structs, beside the library
         try:
-            compile_shared_library([C_DIR / name for name in SOURCES], partial, include_dirs=[C_DIR],
+            compile_shared_library([C_DIR / name for name in SOURCES], partial, include_dirs=[C_DIR, folder],
                                    extra_cflags=["-fvisibility=default"])
         except RuntimeError as exc:
             if "not found" in str(exc):

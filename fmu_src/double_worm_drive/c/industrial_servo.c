@@ -147,62 +147,41 @@ static int filter_refused(double frequency, double damping, double dt, char *all
     return 0;
 }
 
+/* The double field `f` of the settings `s` (getattr). */
+static double field_value(const servo_settings *s, servo_field f) { return *(const double *)((const char *)s + f.offset); }
+
+#define FIELD(member) {offsetof(servo_settings, member), #member}
+
 const char *servo_check(const servo_settings *s, char *allowed, size_t size) {
-    const servo_feedforward *f = &s->feedforward;
-    const double reals[] = {s->servo_clock, s->total_ratio, s->kv, s->speed_kp, s->speed_tn, s->speed_filter_time,
-                            s->lowpass_frequency, s->lowpass_damping, s->notch1_frequency, s->notch1_width,
-                            s->notch1_depth, s->notch2_frequency, s->notch2_width, s->notch2_depth, s->current_time,
-                            s->symmetrisation_time, s->speed_feedforward, s->qec_amplitude, s->qec_time,
-                            s->relative_kv, s->relative_kp, s->relative_tn, s->tension_torque, s->torque_limit_a,
-                            s->torque_limit_b, s->standstill_window, s->backlash_compensation, s->backlash_ramp_time};
-    static const char *const real_names[] = {
-        "servo_clock", "total_ratio", "kv", "speed_kp", "speed_tn", "speed_filter_time", "lowpass_frequency",
-        "lowpass_damping", "notch1_frequency", "notch1_width", "notch1_depth", "notch2_frequency", "notch2_width",
-        "notch2_depth", "current_time", "symmetrisation_time", "speed_feedforward", "qec_amplitude", "qec_time",
-        "relative_kv", "relative_kp", "relative_tn", "tension_torque", "torque_limit_a", "torque_limit_b",
-        "standstill_window", "backlash_compensation", "backlash_ramp_time"};
-    const double ff[] = {f->total_ratio, f->motor_inertia, f->motor_damping, f->load_inertia, f->bearing_coulomb,
-                         f->bearing_static, f->bearing_stribeck, f->bearing_viscous, f->lead, f->pitch_radius,
-                         f->sliding_ratio, f->friction, f->static_friction, f->stribeck_velocity, f->preload_force};
-    static const char *const ff_names[] = {
-        "feedforward.total_ratio", "feedforward.motor_inertia", "feedforward.motor_damping",
-        "feedforward.load_inertia", "feedforward.bearing_coulomb", "feedforward.bearing_static",
-        "feedforward.bearing_stribeck", "feedforward.bearing_viscous", "feedforward.lead",
-        "feedforward.pitch_radius", "feedforward.sliding_ratio", "feedforward.friction",
-        "feedforward.static_friction", "feedforward.stribeck_velocity", "feedforward.preload_force"};
-    const double non_negative[] = {s->kv, s->speed_kp, s->speed_tn, s->speed_filter_time, s->current_time,
-                                   s->symmetrisation_time, s->qec_time, s->relative_kv, s->relative_kp,
-                                   s->relative_tn, s->tension_torque, s->backlash_compensation, s->lowpass_damping,
-                                   s->notch1_depth, s->notch2_depth};
-    static const char *const non_negative_names[] = {
-        "kv", "speed_kp", "speed_tn", "speed_filter_time", "current_time", "symmetrisation_time", "qec_time",
-        "relative_kv", "relative_kp", "relative_tn", "tension_torque", "backlash_compensation", "lowpass_damping",
-        "notch1_depth", "notch2_depth"};
+    static const servo_field finite[] = {SERVO_FLOAT_FIELDS};
+    static const servo_field positive[] = {FIELD(total_ratio), FIELD(torque_limit_a), FIELD(torque_limit_b)};
+    static const servo_field non_negative[] = {
+        FIELD(kv), FIELD(speed_kp), FIELD(speed_tn), FIELD(speed_filter_time), FIELD(current_time),
+        FIELD(symmetrisation_time), FIELD(qec_time), FIELD(relative_kv), FIELD(relative_kp), FIELD(relative_tn),
+        FIELD(tension_torque), FIELD(backlash_compensation), FIELD(lowpass_damping), FIELD(notch1_depth),
+        FIELD(notch2_depth)};
+    const int counts[] = {s->ipo_cycles, s->jerk_cycles, s->motor_counts, s->table_counts};
+    static const char *const count_names[] = {"ipo_cycles", "jerk_cycles", "motor_counts", "table_counts"};
     const double dt = s->servo_clock;
     size_t i;
-    for (i = 0; i < sizeof reals / sizeof reals[0]; i++)
-        if (!isfinite(reals[i])) return snprintf(allowed, size, "a finite number"), real_names[i];
-    for (i = 0; i < sizeof ff / sizeof ff[0]; i++)
-        if (!isfinite(ff[i])) return snprintf(allowed, size, "a finite number"), ff_names[i];
+    for (i = 0; i < sizeof finite / sizeof finite[0]; i++)
+        if (!isfinite(field_value(s, finite[i]))) return snprintf(allowed, size, "a finite number"), finite[i].name;
     if (!(dt > 0.0)) return snprintf(allowed, size, "> 0 s"), "servo_clock";
     if (!(62.5e-6 * (1 - 1e-12) <= dt && dt <= 500e-6 * (1 + 1e-12)))
         return snprintf(allowed, size, "62.5e-6 ... 5e-4 s"), "servo_clock";
-    if (s->ipo_cycles < 1) return snprintf(allowed, size, "an integer >= 1"), "ipo_cycles";
-    if (s->jerk_cycles < 1) return snprintf(allowed, size, "an integer >= 1"), "jerk_cycles";
-    if (s->motor_counts < 1) return snprintf(allowed, size, "an integer >= 1"), "motor_counts";
-    if (s->table_counts < 1) return snprintf(allowed, size, "an integer >= 1"), "table_counts";
-    if (s->ipo_cycles > SERVO_MAX_CYCLES) return snprintf(allowed, size, "1 ... %d", SERVO_MAX_CYCLES), "ipo_cycles";
-    if (s->jerk_cycles > SERVO_MAX_CYCLES)
-        return snprintf(allowed, size, "1 ... %d", SERVO_MAX_CYCLES), "jerk_cycles";
+    for (i = 0; i < 4; i++)
+        if (counts[i] < 1) return snprintf(allowed, size, "an integer >= 1"), count_names[i];
+    for (i = 0; i < 2; i++)
+        if (counts[i] > SERVO_MAX_CYCLES)
+            return snprintf(allowed, size, "1 ... %d", SERVO_MAX_CYCLES), count_names[i];
     if (s->loop != 0 && s->loop != 1) return snprintf(allowed, size, "0 (semi-closed) or 1 (fully closed)"), "loop";
     if (s->motors != 1 && s->motors != 2) return snprintf(allowed, size, "1 or 2"), "motors";
     if (s->symmetrisation_delay < 0 || s->symmetrisation_delay > SERVO_MAX_CYCLES)
         return snprintf(allowed, size, "an integer 0 ... %d", SERVO_MAX_CYCLES), "symmetrisation_delay";
-    if (!(s->total_ratio > 0.0)) return snprintf(allowed, size, "> 0"), "total_ratio";
-    if (!(s->torque_limit_a > 0.0)) return snprintf(allowed, size, "> 0"), "torque_limit_a";
-    if (!(s->torque_limit_b > 0.0)) return snprintf(allowed, size, "> 0"), "torque_limit_b";
+    for (i = 0; i < sizeof positive / sizeof positive[0]; i++)
+        if (!(field_value(s, positive[i]) > 0.0)) return snprintf(allowed, size, "> 0"), positive[i].name;
     for (i = 0; i < sizeof non_negative / sizeof non_negative[0]; i++)
-        if (!(non_negative[i] >= 0.0)) return snprintf(allowed, size, ">= 0"), non_negative_names[i];
+        if (!(field_value(s, non_negative[i]) >= 0.0)) return snprintf(allowed, size, ">= 0"), non_negative[i].name;
     if (!(s->backlash_ramp_time > 0.0)) return snprintf(allowed, size, "> 0 s"), "backlash_ramp_time";
     if (!(0.0 <= s->standstill_window && s->standstill_window <= MAX_STANDSTILL_WINDOW))
         return snprintf(allowed, size, "0 ... %.17g rad (0.05 arcsec)", MAX_STANDSTILL_WINDOW), "standstill_window";

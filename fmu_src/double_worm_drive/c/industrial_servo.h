@@ -1,38 +1,16 @@
 /* The industrial servo axis: the C twin of double_worm_drive/control/ (filters.py, feedforward.py,
- * industrial.py).  The structs hold the fields of ServoSettings and FeedForward in their dataclass
- * order, so that harness/servo/compiled_servo.py passes the Python settings as one ctypes Structure
- * (its test compares sizeof and every field's offset with servo_layout()).
+ * industrial.py).  The generated structs hold the fields of ServoSettings and FeedForward in their
+ * dataclass order, so that harness/servo/compiled_servo.py passes the Python settings as one ctypes
+ * Structure (its test compares sizeof and every field's offset with servo_layout()).
  */
 #ifndef INDUSTRIAL_SERVO_H
 #define INDUSTRIAL_SERVO_H
 
 #include <stddef.h>
 
-/* Longest jerk filter and symmetrisation delay line (ServoSettings.validate). */
-#define SERVO_MAX_CYCLES 64
-
-typedef struct {
-    int n_chains;
-    double total_ratio, motor_inertia, motor_damping, load_inertia, bearing_coulomb, bearing_static,
-        bearing_stribeck, bearing_viscous, lead, pitch_radius, sliding_ratio, friction, static_friction,
-        stribeck_velocity, preload_force;
-} servo_feedforward;
-
-typedef struct {
-    double servo_clock;
-    int ipo_cycles, jerk_cycles, loop, motors;
-    double total_ratio;
-    int motor_counts, table_counts;
-    double kv, speed_kp, speed_tn, speed_filter_time, lowpass_frequency, lowpass_damping, notch1_frequency,
-        notch1_width, notch1_depth, notch2_frequency, notch2_width, notch2_depth, current_time,
-        symmetrisation_time;
-    int symmetrisation_delay;
-    double speed_feedforward;
-    servo_feedforward feedforward;
-    double qec_amplitude, qec_time, relative_kv, relative_kp, relative_tn, tension_torque, torque_limit_a,
-        torque_limit_b,
-        standstill_window, backlash_compensation, backlash_ramp_time;
-} servo_settings;
+/* servo_settings, servo_feedforward, SERVO_MAX_CYCLES and SERVO_FLOAT_FIELDS: generated from the dataclasses
+ * by double_worm_drive/kernel/generate.py (servo_settings_header) into the build directory. */
+#include "servo_settings.h"
 
 /* filters.Biquad and filters.BiquadState */
 typedef struct { double b0, b1, b2, a1, a2; } servo_biquad;
