@@ -90,10 +90,7 @@ class CompiledSetup:
             "drive_constants_size": ([], sz),
             "drive_setup_defaults": ([vp], i),
             "drive_setup_parameter_index": ([cp], i),
-            "drive_setup_set_real": ([vp, cp, dbl, cp, sz], i),
-            "drive_setup_set_integer": ([vp, cp, i, cp, sz], i),
-            "drive_setup_set_boolean": ([vp, cp, i, cp, sz], i),
-            "drive_setup_set_string": ([vp, cp, cp, cp, sz], i),
+            "drive_setup_set": ([vp, cp, i, dbl, i, cp, cp, sz], i),
             "drive_setup_validate": ([vp, cp, sz], i),
             "drive_setup": ([vp, pk, pd, pd, pd, pd, pd, cp, sz], i),
             "drive_setup_n_states": ([pk], i),
@@ -130,19 +127,14 @@ class CompiledSetup:
         for name, value in values.items():
             if not isinstance(name, str):
                 raise TypeError(f"parameter names are strings, not {name!r}")
-            key = name.encode("utf-8")
-            if isinstance(value, bool):
-                status = lib.drive_setup_set_boolean(buf, key, int(value), msg, n)
-            elif isinstance(value, int):
-                if not _INT_MIN <= value <= _INT_MAX:
-                    raise OverflowError(f"parameter {name} = {value!r} does not fit a C int")
-                status = lib.drive_setup_set_integer(buf, key, value, msg, n)
-            elif isinstance(value, float):
-                status = lib.drive_setup_set_real(buf, key, value, msg, n)
-            elif isinstance(value, str):
-                status = lib.drive_setup_set_string(buf, key, value.encode("utf-8"), msg, n)
-            else:
+            if not isinstance(value, (bool, int, float, str)):
                 raise TypeError(f"parameter {name} = {value!r}: the C setup takes bool, int, float or str")
+            if isinstance(value, int) and not isinstance(value, bool) and not _INT_MIN <= value <= _INT_MAX:
+                raise OverflowError(f"parameter {name} = {value!r} does not fit a C int")
+            status = lib.drive_setup_set(buf, name.encode("utf-8"), generate_setup.value_type_code(value),
+                                         value if isinstance(value, float) else 0.0,
+                                         int(value) if isinstance(value, int) else 0,
+                                         value.encode("utf-8") if isinstance(value, str) else None, msg, n)
             if status:
                 self._raise(status)
 

@@ -121,21 +121,13 @@ static int compute(dwd_data *m, char *msg, size_t n) {
     for (i = 0; i < DWD_N_PARAMETERS && status == DRIVE_SETUP_OK; i++) {
         const fs_variable *v = &dwd_variables[DWD_FIRST_PARAMETER + i];
         const char *field = (const char *)&m->values + v->offset;
-        fmi2Real r;
-        fmi2Integer k;
-        fmi2Boolean b;
-        switch (v->type) {
-        case FS_REAL: memcpy(&r, field, sizeof r); status = drive_setup_set_real_index(&p, i, r, why, sizeof why); break;
-        case FS_INTEGER:
-            memcpy(&k, field, sizeof k);
-            status = drive_setup_set_integer_index(&p, i, k, why, sizeof why);
-            break;
-        case FS_BOOLEAN:
-            memcpy(&b, field, sizeof b);
-            status = drive_setup_set_boolean_index(&p, i, b != fmi2False, why, sizeof why);
-            break;
-        default: status = drive_setup_set_string_index(&p, i, field, why, sizeof why); break;
-        }
+        static const int types[] = {DRIVE_VALUE_REAL, DRIVE_VALUE_INTEGER, DRIVE_VALUE_BOOLEAN, DRIVE_VALUE_STRING};
+        fmi2Real r = 0.0;
+        fmi2Integer k = 0; /* fmi2Boolean is an int too */
+        if (v->type == FS_REAL) memcpy(&r, field, sizeof r);
+        if (v->type == FS_INTEGER || v->type == FS_BOOLEAN) memcpy(&k, field, sizeof k);
+        status = drive_setup_set_index(&p, i, types[v->type], r, k, v->type == FS_STRING ? field : NULL, why,
+                                       sizeof why);
     }
     if (status == DRIVE_SETUP_OK)
         status = drive_setup(&p, &m->k, m->x, m->slip, &m->h, &m->omega_max, &m->energy_reference, why, sizeof why);

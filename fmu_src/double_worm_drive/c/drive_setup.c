@@ -233,8 +233,8 @@ int drive_setup_parameter_index(const char *name)
     return -1;
 }
 
-static int store_value(drive_parameters_values *p, int index, int type, double real, int integer, const char *string,
-                 char *message, size_t n)
+int drive_setup_set_index(drive_parameters_values *p, int index, int type, double real, int integer,
+                          const char *string, char *message, size_t n)
 {
     text msg;
     drive_value *v;
@@ -262,7 +262,7 @@ static int store_value(drive_parameters_values *p, int index, int type, double r
     memset(v, 0, sizeof *v);
     v->type = type;
     v->real = real;
-    v->integer = integer;
+    v->integer = type == DRIVE_VALUE_BOOLEAN ? integer != 0 : integer;
     if (type == DRIVE_VALUE_STRING)
         strcpy(v->string, string);
     return DRIVE_SETUP_OK;
@@ -282,50 +282,12 @@ static int index_of(const char *name, char *message, size_t n)
     return index;
 }
 
-int drive_setup_set_real_index(drive_parameters_values *p, int index, double value, char *message, size_t n)
-{
-    return store_value(p, index, DRIVE_VALUE_REAL, value, 0, NULL, message, n);
-}
-
-int drive_setup_set_integer_index(drive_parameters_values *p, int index, int value, char *message, size_t n)
-{
-    return store_value(p, index, DRIVE_VALUE_INTEGER, 0.0, value, NULL, message, n);
-}
-
-int drive_setup_set_boolean_index(drive_parameters_values *p, int index, int value, char *message, size_t n)
-{
-    return store_value(p, index, DRIVE_VALUE_BOOLEAN, 0.0, value != 0, NULL, message, n);
-}
-
-int drive_setup_set_string_index(drive_parameters_values *p, int index, const char *value, char *message,
-                                 size_t n)
-{
-    return store_value(p, index, DRIVE_VALUE_STRING, 0.0, 0, value, message, n);
-}
-
-int drive_setup_set_real(drive_parameters_values *p, const char *name, double value, char *message, size_t n)
+int drive_setup_set(drive_parameters_values *p, const char *name, int type, double real, int integer,
+                    const char *string, char *message, size_t n)
 {
     int index = index_of(name, message, n);
-    return index < 0 ? DRIVE_SETUP_VALUE_ERROR : drive_setup_set_real_index(p, index, value, message, n);
-}
-
-int drive_setup_set_integer(drive_parameters_values *p, const char *name, int value, char *message, size_t n)
-{
-    int index = index_of(name, message, n);
-    return index < 0 ? DRIVE_SETUP_VALUE_ERROR : drive_setup_set_integer_index(p, index, value, message, n);
-}
-
-int drive_setup_set_boolean(drive_parameters_values *p, const char *name, int value, char *message, size_t n)
-{
-    int index = index_of(name, message, n);
-    return index < 0 ? DRIVE_SETUP_VALUE_ERROR : drive_setup_set_boolean_index(p, index, value, message, n);
-}
-
-int drive_setup_set_string(drive_parameters_values *p, const char *name, const char *value, char *message,
-                           size_t n)
-{
-    int index = index_of(name, message, n);
-    return index < 0 ? DRIVE_SETUP_VALUE_ERROR : drive_setup_set_string_index(p, index, value, message, n);
+    return index < 0 ? DRIVE_SETUP_VALUE_ERROR
+                     : drive_setup_set_index(p, index, type, real, integer, string, message, n);
 }
 
 /* --- parameters.py ------------------------------------------------------------------- */

@@ -63,25 +63,14 @@ DRIVE_API int drive_setup_parameter_index(const char *name);
 /* Store one value by FMI name, as `full[name] = value` in parameters.validate: no check here (that is
  * drive_setup_validate), except that an unknown name returns DRIVE_SETUP_VALUE_ERROR with
  * "unknown parameter 'name'" and a string of DRIVE_SETUP_STRING_MAX bytes or more
- * DRIVE_SETUP_UNSUPPORTED; *p is then unchanged.  The value keeps its type (its Python type).  Boolean: 0 is False, anything else True. */
-DRIVE_API int drive_setup_set_real(drive_parameters_values *p, const char *name, double value,
-                                   char *message, size_t n);
-DRIVE_API int drive_setup_set_integer(drive_parameters_values *p, const char *name, int value,
-                                      char *message, size_t n);
-DRIVE_API int drive_setup_set_boolean(drive_parameters_values *p, const char *name, int value,
-                                      char *message, size_t n);
-DRIVE_API int drive_setup_set_string(drive_parameters_values *p, const char *name, const char *value,
-                                     char *message, size_t n);
-
+ * DRIVE_SETUP_UNSUPPORTED; *p is then unchanged.  The value keeps its type, its Python type `type`
+ * (enum drive_value_type): `real` of a Real, `integer` of an Integer or a Boolean (0 is False, anything else
+ * True), `string` of a String; the other two are ignored. */
+DRIVE_API int drive_setup_set(drive_parameters_values *p, const char *name, int type, double real, int integer,
+                              const char *string, char *message, size_t n);
 /* The same by index (DRIVE_PARAM_*); an index outside [0, DRIVE_N_PARAMETERS) is DRIVE_SETUP_UNSUPPORTED. */
-DRIVE_API int drive_setup_set_real_index(drive_parameters_values *p, int index, double value,
-                                         char *message, size_t n);
-DRIVE_API int drive_setup_set_integer_index(drive_parameters_values *p, int index, int value,
-                                            char *message, size_t n);
-DRIVE_API int drive_setup_set_boolean_index(drive_parameters_values *p, int index, int value,
-                                            char *message, size_t n);
-DRIVE_API int drive_setup_set_string_index(drive_parameters_values *p, int index, const char *value,
-                                           char *message, size_t n);
+DRIVE_API int drive_setup_set_index(drive_parameters_values *p, int index, int type, double real, int integer,
+                                    const char *string, char *message, size_t n);
 
 /* parameters.validate: every ParamSpec.check in table order, then the cross-parameter rules.
  * 0, or DRIVE_SETUP_VALUE_ERROR with Python's message. */

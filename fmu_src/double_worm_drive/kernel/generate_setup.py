@@ -51,15 +51,15 @@ _C_IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 def value_type(value) -> str:
     """The ``drive_value_type`` constant of a Python value's type."""
-    if isinstance(value, bool):
-        return "DRIVE_VALUE_BOOLEAN"
-    if isinstance(value, int):
-        return "DRIVE_VALUE_INTEGER"
-    if isinstance(value, float):
-        return "DRIVE_VALUE_REAL"
-    if isinstance(value, str):
-        return "DRIVE_VALUE_STRING"
+    for name, python_type in sorted(VALUE_TYPES, key=lambda t: t[1] is not bool):  # bool first: an int subclass
+        if isinstance(value, python_type):
+            return name
     raise TypeError(f"value {value!r} of type {type(value).__name__} has no drive_value type")
+
+
+def value_type_code(value) -> int:
+    """The number of :func:`value_type` in ``enum drive_value_type`` (its index in :data:`VALUE_TYPES`)."""
+    return [name for name, _ in VALUE_TYPES].index(value_type(value))
 
 
 def numeric_calculated() -> tuple[signals.Signal, ...]:
@@ -134,12 +134,10 @@ def setup_values_header() -> str:
              f"#define DRIVE_SETUP_MESSAGE_MAX {MESSAGE_MAX}",
              f"#define DRIVE_SETUP_MAX_CHOICES {max_choices}",
              "",
-             "/* The Python type of a parameter value: float, int, bool or str. */",
+             "/* The Python type of a parameter value: float, int, bool or str (drive_value's member:",
+             "   real; integer; integer, 0 (False) or 1 (True); string, UTF-8, NUL terminated). */",
              "enum drive_value_type {",
-             "    DRIVE_VALUE_REAL = 0,     /* float: real */",
-             "    DRIVE_VALUE_INTEGER = 1,  /* int: integer */",
-             "    DRIVE_VALUE_BOOLEAN = 2,  /* bool: integer, 0 (False) or 1 (True) */",
-             "    DRIVE_VALUE_STRING = 3    /* str: string, UTF-8, NUL terminated */",
+             *[f"    {name} = {i},  /* {python_type.__name__} */" for i, (name, python_type) in enumerate(VALUE_TYPES)],
              "};",
              "",
              "/* One parameter value as the Python dict holds it.  Flat (no pointers), so",
