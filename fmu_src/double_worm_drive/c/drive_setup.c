@@ -51,6 +51,7 @@
  */
 #include <errno.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -103,60 +104,32 @@ static double fdiv(double a, double b, int *err)
     return a / b;
 }
 
-/* --- text: a message into the caller's buffer ------------------------------------ */
+/* --- messages: printf into the caller's buffer (message, n), numbers through number_text ------ */
 
-/* Appends truncate silently; len counts the full text. */
-typedef struct text {
-    char *buf;
-    size_t size;
-    size_t len;
-} text;
-
-static void text_init(text *t, char *buf, size_t size)
+/* Writes the message (truncated to n bytes, "" for a NULL format) and returns status. */
+static int say(int status, char *message, size_t n, const char *format, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+static int say(int status, char *message, size_t n, const char *format, ...)
 {
-    t->buf = buf;
-    t->size = buf != NULL ? size : 0;
-    t->len = 0;
-    if (t->size > 0)
-        buf[0] = '\0';
-}
-
-static void put_char(text *t, char c)
-{
-    if (t->len + 1 < t->size) {
-        t->buf[t->len] = c;
-        t->buf[t->len + 1] = '\0';
+    va_list args;
+    if (message == NULL || n == 0)
+        return status;
+    message[0] = '\0';
+    if (format != NULL) {
+        va_start(args, format);
+        vsnprintf(message, n, format, args);
+        va_end(args);
     }
-    t->len++;
-}
-
-static void put(text *t, const char *s)
-{
-    while (*s != '\0')
-        put_char(t, *s++);
-}
-
-static void put_int(text *t, long long v)
-{
-    char buf[32];
-    snprintf(buf, sizeof buf, "%lld", v);
-    put(t, buf);
-}
-
-/* --- parameters.value_text: the one format of a value in a message ---------------------- */
-
-static void put_number(text *t, double x)
-{
-    char buf[TWIN_NUMBER_CHARS];
-    put(t, number_text(buf, x));
+    return status;
 }
 
 size_t drive_setup_number_text(double x, char *out, size_t n)
 {
-    text t;
-    text_init(&t, out, n);
-    put_number(&t, x);
-    return t.len;
+    char buf[TWIN_NUMBER_CHARS];
+    return (size_t)snprintf(out, n, "%s", number_text(buf, x));
 }
 
 /* --- parameter values -------------------------------------------------------------- */
@@ -171,25 +144,16 @@ static drive_value *mutable_value_at(drive_parameters_values *p, int index)
     return (drive_value *)((char *)p + drive_parameter_rules[index].offset);
 }
 
-/* parameters.value_text(value) */
-static void put_value_text(text *t, const drive_value *v)
+/* parameters.value_text(value) into buf; returns buf. */
+#define VALUE_CHARS (DRIVE_SETUP_STRING_MAX + 2)
+static const char *value_text(char buf[VALUE_CHARS], const drive_value *v)
 {
-    switch (v->type) {
-    case DRIVE_VALUE_REAL:
-        put_number(t, v->real);
-        break;
-    case DRIVE_VALUE_INTEGER:
-        put_number(t, (double)v->integer);
-        break;
-    case DRIVE_VALUE_BOOLEAN:
-        put(t, v->integer ? "true" : "false");
-        break;
-    default:
-        put_char(t, '\'');
-        put(t, v->string);
-        put_char(t, '\'');
-        break;
-    }
+    if (v->type == DRIVE_VALUE_REAL || v->type == DRIVE_VALUE_INTEGER)
+        return number_text(buf, v->type == DRIVE_VALUE_REAL ? v->real : (double)v->integer);
+    if (v->type == DRIVE_VALUE_BOOLEAN)
+        return v->integer ? "true" : "false";
+    snprintf(buf, VALUE_CHARS, "'%s'", v->string);
+    return buf;
 }
 
 /* The value of a numeric parameter in arithmetic (validation refuses a string for one). */
@@ -236,28 +200,16 @@ int drive_setup_parameter_index(const char *name)
 int drive_setup_set_index(drive_parameters_values *p, int index, int type, double real, int integer,
                           const char *string, char *message, size_t n)
 {
-    text msg;
     drive_value *v;
-    text_init(&msg, message, n);
-    if (index < 0 || index >= DRIVE_N_PARAMETERS) {
-        put(&msg, "parameter index ");
-        put_int(&msg, index);
-        put(&msg, " is not a parameter of this drive");
-        return DRIVE_SETUP_UNSUPPORTED;
-    }
-    if (type == DRIVE_VALUE_STRING && (string == NULL || strlen(string) >= DRIVE_SETUP_STRING_MAX)) {
-        put(&msg, "parameter ");
-        put(&msg, drive_parameters[index].name);
-        if (string == NULL) {
-            put(&msg, ": a NULL string");
-        } else {
-            put(&msg, ": a string of ");
-            put_int(&msg, (long long)strlen(string));
-            put(&msg, " bytes; the native setup holds at most ");
-            put_int(&msg, DRIVE_SETUP_STRING_MAX - 1);
-        }
-        return DRIVE_SETUP_UNSUPPORTED;
-    }
+    if (index < 0 || index >= DRIVE_N_PARAMETERS)
+        return say(DRIVE_SETUP_UNSUPPORTED, message, n, "parameter index %d is not a parameter of this drive", index);
+    if (type == DRIVE_VALUE_STRING && string == NULL)
+        return say(DRIVE_SETUP_UNSUPPORTED, message, n, "parameter %s: a NULL string", drive_parameters[index].name);
+    if (type == DRIVE_VALUE_STRING && strlen(string) >= DRIVE_SETUP_STRING_MAX)
+        return say(DRIVE_SETUP_UNSUPPORTED, message, n, "parameter %s: a string of %lu bytes; the native setup holds "
+                   "at most %d", drive_parameters[index].name, (unsigned long)strlen(string),
+                   DRIVE_SETUP_STRING_MAX - 1);
+    say(DRIVE_SETUP_OK, message, n, NULL);
     v = mutable_value_at(p, index);
     memset(v, 0, sizeof *v);
     v->type = type;
@@ -272,13 +224,8 @@ int drive_setup_set_index(drive_parameters_values *p, int index, int type, doubl
 static int index_of(const char *name, char *message, size_t n)
 {
     int index = drive_setup_parameter_index(name);
-    if (index < 0) {
-        text msg;
-        text_init(&msg, message, n);
-        put(&msg, "unknown parameter '");
-        put(&msg, name != NULL ? name : "(NULL)");
-        put(&msg, "'");
-    }
+    if (index < 0)
+        say(DRIVE_SETUP_VALUE_ERROR, message, n, "unknown parameter '%s'", name != NULL ? name : "(NULL)");
     return index;
 }
 
@@ -303,7 +250,8 @@ static int in_choices(const drive_parameter_rule *rule, const drive_value *value
     int i;
     for (i = 0; i < rule->n_choices; ++i) {
         if (rule->choice_type == DRIVE_VALUE_STRING) {
-            if (value != NULL && value->type == DRIVE_VALUE_STRING && strcmp(value->string, rule->choice_string[i]) == 0)
+            if (value != NULL && value->type == DRIVE_VALUE_STRING
+                && strcmp(value->string, rule->choice_string[i]) == 0)
                 return 1;
         } else if (value == NULL && v_int == (double)rule->choice_integer[i]) {
             return 1;
@@ -313,7 +261,7 @@ static int in_choices(const drive_parameter_rule *rule, const drive_value *value
 }
 
 /* ParamSpec.check */
-static int check(int index, const drive_value *value, text *msg)
+static int check(int index, const drive_value *value, char *message, size_t n)
 {
     const drive_parameter *spec = &drive_parameters[index];
     const drive_parameter_rule *rule = &drive_parameter_rules[index];
@@ -336,17 +284,9 @@ static int check(int index, const drive_value *value, text *msg)
     }
     if (!ok) {  /* ParamSpec.rejection */
         const char *space = spec->unit[0] != '\0' ? " " : "";
-        put(msg, "parameter ");
-        put(msg, spec->name);
-        put(msg, " = ");
-        put_value_text(msg, value);
-        put(msg, space);
-        put(msg, spec->unit);
-        put(msg, " is out of range; allowed: ");
-        put(msg, spec->range_text);
-        put(msg, space);
-        put(msg, spec->unit);
-        return DRIVE_SETUP_VALUE_ERROR;
+        char v[VALUE_CHARS];
+        return say(DRIVE_SETUP_VALUE_ERROR, message, n, "parameter %s = %s%s%s is out of range; allowed: %s%s%s",
+                   spec->name, value_text(v, value), space, spec->unit, spec->range_text, space, spec->unit);
     }
     return DRIVE_SETUP_OK;
 }
@@ -356,34 +296,23 @@ int drive_setup_validate(const drive_parameters_values *p, char *message, size_t
     static const int at_least[2][2] = {
         {DRIVE_PARAM_WORM_STATIC_FRICTION_COEFFICIENT, DRIVE_PARAM_WORM_FRICTION_COEFFICIENT},
         {DRIVE_PARAM_TABLE_STATIC_TORQUE, DRIVE_PARAM_TABLE_COULOMB_TORQUE}};
-    text msg;
+    char a[VALUE_CHARS], b[VALUE_CHARS];
     int i, status;
-    text_init(&msg, message, n);
+    say(DRIVE_SETUP_OK, message, n, NULL);
     for (i = 0; i < DRIVE_N_PARAMETERS; ++i)
-        if ((status = check(i, value_at(p, i), &msg)) != DRIVE_SETUP_OK)
+        if ((status = check(i, value_at(p, i), message, n)) != DRIVE_SETUP_OK)
             return status;
     /* every numeric value is a number now: a static friction may not be below its sliding one */
     for (i = 0; i < 2; ++i) {
         const int high = at_least[i][0], low = at_least[i][1];
-        if (num(value_at(p, high)) < num(value_at(p, low))) {
-            put(&msg, "parameter ");
-            put(&msg, drive_parameters[high].name);
-            put(&msg, " = ");
-            put_value_text(&msg, value_at(p, high));
-            put(&msg, " is below ");
-            put(&msg, drive_parameters[low].name);
-            put(&msg, " = ");
-            put_value_text(&msg, value_at(p, low));
-            put(&msg, "; allowed: >= ");
-            put(&msg, drive_parameters[low].name);
-            return DRIVE_SETUP_VALUE_ERROR;
-        }
+        if (num(value_at(p, high)) < num(value_at(p, low)))
+            return say(DRIVE_SETUP_VALUE_ERROR, message, n, "parameter %s = %s is below %s = %s; allowed: >= %s",
+                       drive_parameters[high].name, value_text(a, value_at(p, high)), drive_parameters[low].name,
+                       value_text(b, value_at(p, low)), drive_parameters[low].name);
     }
     if (p->worm_rigid.integer && num(&p->drive_mode) == 1.0 && num(&p->preload_assemblyForce) != 0.0) {
-        put(&msg, "parameter preload.assemblyForce = ");
-        put_value_text(&msg, &p->preload_assemblyForce);
-        put(&msg, " needs the worm's axial degree of freedom; allowed: 0 when worm.rigid is true");
-        return DRIVE_SETUP_VALUE_ERROR;
+        return say(DRIVE_SETUP_VALUE_ERROR, message, n, "parameter preload.assemblyForce = %s needs the worm's axial "
+                   "degree of freedom; allowed: 0 when worm.rigid is true", value_text(a, &p->preload_assemblyForce));
     }
     return DRIVE_SETUP_OK;
 }
@@ -1049,23 +978,14 @@ static int report(int err, char *message, size_t n)
         {SINGULAR, DRIVE_SETUP_VALUE_ERROR, "singular linear system"},
         {TWIN_DOMAIN_ERROR, DRIVE_SETUP_VALUE_ERROR, "math domain error"},
     };
-    text msg;
     size_t i;
-    text_init(&msg, message, n);
     if (err == 0)
-        return DRIVE_SETUP_OK;
-    if (err == TWIN_OVERFLOW) {  /* OverflowError(errno, strerror(errno)) of float ** */
-        put(&msg, "(");
-        put_int(&msg, ERANGE);
-        put(&msg, ", '");
-        put(&msg, strerror(ERANGE));
-        put(&msg, "')");
-        return DRIVE_SETUP_OVERFLOW_ERROR;
-    }
+        return say(DRIVE_SETUP_OK, message, n, NULL);
+    if (err == TWIN_OVERFLOW)  /* OverflowError(errno, strerror(errno)) of float ** */
+        return say(DRIVE_SETUP_OVERFLOW_ERROR, message, n, "(%d, '%s')", ERANGE, strerror(ERANGE));
     for (i = 0; exceptions[i].code != err && i + 1 < sizeof exceptions / sizeof exceptions[0]; ++i)
         ;
-    put(&msg, exceptions[i].text);  /* the last entry if none matches */
-    return exceptions[i].status;
+    return say(exceptions[i].status, message, n, "%s", exceptions[i].text);  /* the last entry if none matches */
 }
 
 int drive_setup(const drive_parameters_values *p, drive_constants *k, double *x, double *slip, double *h,
@@ -1073,6 +993,7 @@ int drive_setup(const drive_parameters_values *p, drive_constants *k, double *x,
 {
     int err = 0;
     double omega[N_MAX], h_user, limit, e;
+    char a[TWIN_NUMBER_CHARS], b[TWIN_NUMBER_CHARS], c[TWIN_NUMBER_CHARS], d[TWIN_NUMBER_CHARS], v[VALUE_CHARS];
     int status, i;
 
     if ((status = drive_setup_validate(p, message, n)) != DRIVE_SETUP_OK)
@@ -1089,49 +1010,27 @@ int drive_setup(const drive_parameters_values *p, drive_constants *k, double *x,
     if (err != 0)
         return report(err, message, n);
     *omega_max = omega[n_coords(k) - 1];
-    if (!(isfinite(*omega_max) && *omega_max > 0.0)) {  /* integrator.check_modes */
-        text msg;
-        text_init(&msg, message, n);
-        put(&msg, "the highest natural frequency omega_max = ");
-        put_number(&msg, *omega_max);
-        put(&msg, " rad/s of these parameters is not finite and positive; check the stiffnesses and inertias");
-        return DRIVE_SETUP_VALUE_ERROR;
-    }
+    if (!(isfinite(*omega_max) && *omega_max > 0.0))  /* integrator.check_modes */
+        return say(DRIVE_SETUP_VALUE_ERROR, message, n, "the highest natural frequency omega_max = %s rad/s of these "
+                   "parameters is not finite and positive; check the stiffnesses and inertias",
+                   number_text(a, *omega_max));
     h_user = num(&p->solver_internalStep);
     limit = stable_step_limit(*omega_max, &err);
     if (err != 0)
         return report(err, message, n);
-    if (h_user > limit) {
-        text msg;
-        text_init(&msg, message, n);
-        put(&msg, "parameter solver.internalStep = ");
-        put_value_text(&msg, &p->solver_internalStep);
-        put(&msg, " s exceeds RK4's stability limit 2 sqrt(2) / omega_max = ");
-        put_number(&msg, limit);
-        put(&msg, " s of this drive's stiffest mode (omega_max = ");
-        put_number(&msg, *omega_max);
-        put(&msg, " rad/s); allowed: (0, ");
-        put_number(&msg, limit);
-        put(&msg, "] s, or 0 for the automatic rule");
-        return DRIVE_SETUP_VALUE_ERROR;
-    }
+    if (h_user > limit)
+        return say(DRIVE_SETUP_VALUE_ERROR, message, n, "parameter solver.internalStep = %s s exceeds RK4's stability "
+                   "limit 2 sqrt(2) / omega_max = %s s of this drive's stiffest mode (omega_max = %s rad/s); allowed: "
+                   "(0, %s] s, or 0 for the automatic rule", value_text(v, &p->solver_internalStep),
+                   number_text(a, limit), number_text(b, *omega_max), number_text(c, limit));
     *h = h_user > 0.0 ? h_user : automatic_step(*omega_max, &err);
     if (err != 0)
         return report(err, message, n);
-    if (!(1.0 / *h <= MAX_STEP_RATE)) {  /* integrator.check_step_rate */
-        text msg;
-        text_init(&msg, message, n);
-        put(&msg, "the internal step ");
-        put_number(&msg, *h);
-        put(&msg, " s needs ");
-        put_number(&msg, 1.0 / *h);
-        put(&msg, " internal steps per simulated second, more than MAX_STEP_RATE = ");
-        put_number(&msg, MAX_STEP_RATE);
-        put(&msg, " (omega_max = ");
-        put_number(&msg, *omega_max);
-        put(&msg, " rad/s); lower the stiffest mode (stiffnesses, inertias) or raise solver.internalStep");
-        return DRIVE_SETUP_VALUE_ERROR;
-    }
+    if (!(1.0 / *h <= MAX_STEP_RATE))  /* integrator.check_step_rate */
+        return say(DRIVE_SETUP_VALUE_ERROR, message, n, "the internal step %s s needs %s internal steps per simulated "
+                   "second, more than MAX_STEP_RATE = %s (omega_max = %s rad/s); lower the stiffest mode (stiffnesses, "
+                   "inertias) or raise solver.internalStep", number_text(a, *h), number_text(b, 1.0 / *h),
+                   number_text(c, MAX_STEP_RATE), number_text(d, *omega_max));
     if (needs_assembly(k)) {
         assemble(k, x, slip, &err);
         if (err != 0)
@@ -1142,14 +1041,9 @@ int drive_setup(const drive_parameters_values *p, drive_constants *k, double *x,
     if (err != 0)
         return report(err, message, n);
     *energy_reference = e;
-    if (!isfinite(e)) {  /* integrator.check_start_energy */
-        text msg;
-        text_init(&msg, message, n);
-        put(&msg, "the energy of the start state ");
-        put_number(&msg, e);
-        put(&msg, " J is not finite; check the stiffnesses, inertias and the preload");
-        return DRIVE_SETUP_VALUE_ERROR;
-    }
+    if (!isfinite(e))  /* integrator.check_start_energy */
+        return say(DRIVE_SETUP_VALUE_ERROR, message, n, "the energy of the start state %s J is not finite; check the "
+                   "stiffnesses, inertias and the preload", number_text(a, e));
     return report(err, message, n);  /* "" */
 }
 
