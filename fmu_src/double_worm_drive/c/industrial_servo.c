@@ -136,8 +136,10 @@ static int sign_of(double x) { return x > 0.0 ? 1 : (x < 0.0 ? -1 : 0); }
 /* filters._check for a filter at `frequency` [Hz] with `damping`: 0 if it lies below the Nyquist frequency. */
 static int filter_refused(double frequency, double damping, double dt, char *allowed, size_t size) {
     double nyquist = 1.0 / (2.0 * dt);
+    char text[TWIN_NUMBER_CHARS];
     if (!(frequency > 0.0 && frequency < nyquist)) {
-        snprintf(allowed, size, "a frequency in (0, %.17g) Hz, below the Nyquist frequency of the clock", nyquist);
+        snprintf(allowed, size, "a frequency in (0, %s) Hz, below the Nyquist frequency of the clock",
+                 number_text(text, nyquist));
         return 1;
     }
     if (!(damping >= 0.0 && isfinite(damping))) {
@@ -163,6 +165,7 @@ const char *servo_check(const servo_settings *s, char *allowed, size_t size) {
     const int counts[] = {s->ipo_cycles, s->jerk_cycles, s->motor_counts, s->table_counts};
     static const char *const count_names[] = {"ipo_cycles", "jerk_cycles", "motor_counts", "table_counts"};
     const double dt = s->servo_clock;
+    char text[TWIN_NUMBER_CHARS];
     size_t i;
     for (i = 0; i < sizeof finite / sizeof finite[0]; i++)
         if (!isfinite(field_value(s, finite[i]))) return snprintf(allowed, size, "a finite number"), finite[i].name;
@@ -184,7 +187,8 @@ const char *servo_check(const servo_settings *s, char *allowed, size_t size) {
         if (!(field_value(s, non_negative[i]) >= 0.0)) return snprintf(allowed, size, ">= 0"), non_negative[i].name;
     if (!(s->backlash_ramp_time > 0.0)) return snprintf(allowed, size, "> 0 s"), "backlash_ramp_time";
     if (!(0.0 <= s->standstill_window && s->standstill_window <= MAX_STANDSTILL_WINDOW))
-        return snprintf(allowed, size, "0 ... %.17g rad (0.05 arcsec)", MAX_STANDSTILL_WINDOW), "standstill_window";
+        return snprintf(allowed, size, "0 ... %s rad (0.05 arcsec)", number_text(text, MAX_STANDSTILL_WINDOW)),
+               "standstill_window";
     /* the filters: time constants >= 0 were checked; their corners must lie below the Nyquist frequency */
     if (s->speed_filter_time > 0.0 && filter_refused(1.0 / (2.0 * PI * s->speed_filter_time), 1.0, dt, allowed, size))
         return "speed_filter_time";
