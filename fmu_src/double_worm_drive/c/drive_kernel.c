@@ -396,20 +396,15 @@ int energy(const drive_constants *k, const double *x, const double *slip, double
 
 int outputs(const drive_constants *k, const double *x, const double *slip, const double *inputs, double *y)
 {
-    static const int motor_angle_index[2] = {DRIVE_OUT_MOTOR_A_ANGLE, DRIVE_OUT_MOTOR_B_ANGLE};
-    static const int motor_speed_index[2] = {DRIVE_OUT_MOTOR_A_SPEED, DRIVE_OUT_MOTOR_B_SPEED};
-    static const int mesh_te_index[2] = {DRIVE_OUT_MESH_A_TE, DRIVE_OUT_MESH_B_TE};
-    static const int mesh_force_index[2] = {DRIVE_OUT_MESH_A_FORCE, DRIVE_OUT_MESH_B_FORCE};
-    static const int mesh_contact_index[2] = {DRIVE_OUT_MESH_A_CONTACT, DRIVE_OUT_MESH_B_CONTACT};
-    static const int worm_force_index[2] = {DRIVE_OUT_WORM_A_FORCE, DRIVE_OUT_WORM_B_FORCE};
-    static const int worm_friction_force_index[2] = {DRIVE_OUT_WORM_A_FRICTION_FORCE, DRIVE_OUT_WORM_B_FRICTION_FORCE};
-    static const int worm_contact_index[2] = {DRIVE_OUT_WORM_A_CONTACT, DRIVE_OUT_WORM_B_CONTACT};
-    static const int worm_deflection_index[2] = {DRIVE_OUT_WORM_A_DEFLECTION, DRIVE_OUT_WORM_B_DEFLECTION};
-    static const int mesh_stiffness_index[2] = {DRIVE_OUT_MESH_A_STIFFNESS, DRIVE_OUT_MESH_B_STIFFNESS};
-    static const int mesh_phase_index[2] = {DRIVE_OUT_MESH_A_PHASE, DRIVE_OUT_MESH_B_PHASE};
-    static const int mesh_elastic_deflection_index[2] = {DRIVE_OUT_MESH_A_ELASTIC_DEFLECTION,
-                                                         DRIVE_OUT_MESH_B_ELASTIC_DEFLECTION};
-    int status, c;
+    /* the per-chain outputs of chain m (A, B), in the order of `chain` below */
+#define CHAIN_OUTPUTS(m)                                                                                         \
+    {DRIVE_OUT_MOTOR_##m##_ANGLE, DRIVE_OUT_MOTOR_##m##_SPEED, DRIVE_OUT_MESH_##m##_TE, DRIVE_OUT_MESH_##m##_FORCE, \
+     DRIVE_OUT_MESH_##m##_CONTACT, DRIVE_OUT_WORM_##m##_FORCE, DRIVE_OUT_WORM_##m##_FRICTION_FORCE,                \
+     DRIVE_OUT_WORM_##m##_CONTACT, DRIVE_OUT_WORM_##m##_DEFLECTION, DRIVE_OUT_MESH_##m##_STIFFNESS,               \
+     DRIVE_OUT_MESH_##m##_PHASE, DRIVE_OUT_MESH_##m##_ELASTIC_DEFLECTION}
+    static const int chain_index[2][12] = {CHAIN_OUTPUTS(A), CHAIN_OUTPUTS(B)};
+#undef CHAIN_OUTPUTS
+    int status, c, j;
     double dx[DRIVE_MAX_STATES], th2, e;
     drive_forces out;
 
@@ -431,18 +426,12 @@ int outputs(const drive_constants *k, const double *x, const double *slip, const
                 speed = x[2 * chain_phi(k, c) + 1];
             }
         }
-        y[motor_angle_index[c]] = angle;
-        y[motor_speed_index[c]] = speed;
-        y[mesh_te_index[c]] = out.mesh_te[c];
-        y[mesh_force_index[c]] = out.mesh_force[c];
-        y[mesh_contact_index[c]] = out.mesh_contact[c];
-        y[worm_force_index[c]] = out.worm_force[c];
-        y[worm_friction_force_index[c]] = out.worm_friction_force[c];
-        y[worm_contact_index[c]] = out.worm_contact[c];
-        y[worm_deflection_index[c]] = out.worm_deflection[c];
-        y[mesh_stiffness_index[c]] = out.mesh_stiffness[c];
-        y[mesh_phase_index[c]] = out.mesh_phase[c];
-        y[mesh_elastic_deflection_index[c]] = out.mesh_elastic_deflection[c];
+        const double chain[12] = {angle, speed, out.mesh_te[c], out.mesh_force[c], out.mesh_contact[c],
+                                  out.worm_force[c], out.worm_friction_force[c], out.worm_contact[c],
+                                  out.worm_deflection[c], out.mesh_stiffness[c], out.mesh_phase[c],
+                                  out.mesh_elastic_deflection[c]};
+        for (j = 0; j < 12; ++j)
+            y[chain_index[c][j]] = chain[j];
     }
     y[DRIVE_OUT_PRELOAD_FORCE] = out.preload_force;
     y[DRIVE_OUT_TABLE_FRICTION_TORQUE] = out.table_friction_torque;
