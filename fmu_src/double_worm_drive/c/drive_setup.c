@@ -42,7 +42,7 @@
  *     energy()); Python 3.12 compensates the rounding of float sums, so
  *     there the eigenvalue stopping rule, the back-substitution and what
  *     follows from them agree to about 1e-12 relative, not bit for bit;
- *   - Python ints are C ints here (drive_setup_set_integer), and strings
+ *   - Python ints are C ints here (drive_setup_set), and strings
  *     cannot hold a NUL character nor exceed DRIVE_SETUP_STRING_MAX - 1
  *     bytes (an FMI string cannot either).
  *
