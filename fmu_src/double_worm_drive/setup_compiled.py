@@ -1,4 +1,4 @@
-"""The native setup (``kernel/drive_setup.c``) as a shared library for tests: build it, call it through ctypes.
+"""The native setup (``c/drive_setup.c``) as a shared library for tests: build it, call it through ctypes.
 
 ``drive_setup.c`` is the C translation of what :class:`~.model.DriveModel`
 does at construction (:func:`.parameters.validate`, the presets,
@@ -24,12 +24,12 @@ import ctypes
 import shutil
 from pathlib import Path
 
-from .compiled import KERNEL_DIR, KERNEL_SOURCES, DriveConstantsStruct, KernelLoadError, shared_library_name
+from .compiled import C_DIR, KERNEL_SOURCES, DriveConstantsStruct, KernelLoadError, shared_library_name
 from .kernel import generate, generate_setup
 
 __all__ = ["SETUP_SOURCES", "CompiledSetup", "build_setup", "setup_library_filename"]
 
-#: The C sources of the setup, next to the kernel's in ``kernel/``.
+#: The C sources of the setup, next to the kernel's in ``c/``.
 SETUP_SOURCES = ("drive_setup.c", "drive_setup.h")
 
 # drive_setup_status of drive_setup.h -> the exception Python raises
@@ -53,7 +53,7 @@ def build_setup(out_dir: Path) -> Path:
     generate.write_headers(out_dir)
     generate_setup.write_setup_headers(out_dir)
     for name in KERNEL_SOURCES + SETUP_SOURCES:
-        shutil.copyfile(KERNEL_DIR / name, out_dir / name)
+        shutil.copyfile(C_DIR / name, out_dir / name)
     from harness.fmu_build.toolchain import compile_library
 
     return compile_library(out_dir / setup_library_filename(),
@@ -91,10 +91,7 @@ class CompiledSetup:
             "drive_constants_size": ([], sz),
             "drive_setup_defaults": ([vp], i),
             "drive_setup_parameter_index": ([cp], i),
-            "drive_setup_set_real": ([vp, cp, dbl, cp, sz], i),
-            "drive_setup_set_integer": ([vp, cp, i, cp, sz], i),
-            "drive_setup_set_boolean": ([vp, cp, i, cp, sz], i),
-            "drive_setup_set_string": ([vp, cp, cp, cp, sz], i),
+            "drive_setup_set": ([vp, cp, i, dbl, i, cp, cp, sz], i),
             "drive_setup_validate": ([vp, cp, sz], i),
             "drive_setup": ([vp, pk, pd, pd, pd, pd, pd, cp, sz], i),
             "drive_setup_n_states": ([pk], i),
@@ -131,19 +128,14 @@ class CompiledSetup:
         for name, value in values.items():
             if not isinstance(name, str):
                 raise TypeError(f"parameter names are strings, not {name!r}")
-            key = name.encode("utf-8")
-            if isinstance(value, bool):
-                status = lib.drive_setup_set_boolean(buf, key, int(value), msg, n)
-            elif isinstance(value, int):
-                if not _INT_MIN <= value <= _INT_MAX:
-                    raise OverflowError(f"parameter {name} = {value!r} does not fit a C int")
-                status = lib.drive_setup_set_integer(buf, key, value, msg, n)
-            elif isinstance(value, float):
-                status = lib.drive_setup_set_real(buf, key, value, msg, n)
-            elif isinstance(value, str):
-                status = lib.drive_setup_set_string(buf, key, value.encode("utf-8"), msg, n)
-            else:
+            if not isinstance(value, (bool, int, float, str)):
                 raise TypeError(f"parameter {name} = {value!r}: the C setup takes bool, int, float or str")
+            if isinstance(value, int) and not isinstance(value, bool) and not _INT_MIN <= value <= _INT_MAX:
+                raise OverflowError(f"parameter {name} = {value!r} does not fit a C int")
+            status = lib.drive_setup_set(buf, name.encode("utf-8"), generate_setup.value_type_code(value),
+                                         value if isinstance(value, float) else 0.0,
+                                         int(value) if isinstance(value, int) else 0,
+                                         value.encode("utf-8") if isinstance(value, str) else None, msg, n)
             if status:
                 self._raise(status)
 

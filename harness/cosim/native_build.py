@@ -1,6 +1,6 @@
 """Native (plain C) FMI 2.0 co-simulation FMUs: a generic builder and ``PositionController.fmu``.
 
-The C sources live in ``double_worm_drive/native/``: ``fmi2_slave.h``/``.c``
+The C sources live in ``double_worm_drive/c/``: ``fmi2_slave.h``/``.c``
 is the model-independent FMI plumbing, each model is one C file that
 defines ``fs_model_definition`` (see the header).  A model's variable table
 is never written by hand: :mod:`harness.fmu_build.variable_tables` generates
@@ -59,8 +59,8 @@ from harness.fmu_build.toolchain import WIN64_CC, win64_compiler  # noqa: F401 -
 from harness.fmu_build.model_description import with_source_files, with_variables
 from harness.fmu_build.places import DEFAULT_NATIVE_OUT, fmu_kind, refuse_other_kind  # noqa: F401 - this module's API too
 
-#: The C sources of the native FMUs (plumbing and models).
-NATIVE_SOURCES = Path(double_worm_drive.__file__).resolve().parent / "native"
+#: The C sources of the native FMUs (plumbing and models), beside the kernel's.
+NATIVE_SOURCES = C_DIR
 #: The model-independent plumbing every native FMU is built from.
 PLUMBING = (NATIVE_SOURCES / "fmi2_slave.h", NATIVE_SOURCES / "fmi2_slave.c")
 #: Flags of every build; ``extra_cflags`` come after them.
@@ -69,9 +69,10 @@ CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fvisibil
 PLATFORM = "linux64"
 #: Flags of the win64 build.  Only the fmi2 functions are exported (``DRIVE_API`` empty: the kernel's
 #: ctypes exports stay inside), libgcc is linked in, so the DLL needs only KERNEL32 and msvcrt, and the
-#: symbol table is stripped (-s).
+#: symbol table is stripped (-s).  mingw's C99 printf prints numbers as glibc and Python do (two-digit
+#: exponents, "inf": twin_math.h's number_text).
 WIN64_CFLAGS = ("-O2", "-shared", "-std=c99", "-ffp-contract=off", "-Wall", "-Wextra", "-DDRIVE_API=",
-                "-static-libgcc", "-s")
+                "-D__USE_MINGW_ANSI_STDIO=1", "-static-libgcc", "-s")
 #: The pythonfmu slave whose description, author, version and license the native controller repeats.
 CONTROLLER_SLAVE = Path(double_worm_drive.__file__).resolve().parent / "slaves" / "PositionController.py"
 
@@ -308,10 +309,11 @@ def build_native_controller(out_dir: Path, extra_cflags: Sequence[str] = (), win
     """Build ``out_dir/PositionController.fmu``, the controller in plain C; return its path."""
     return build_native_fmu(Path(out_dir) / "PositionController.fmu", "PositionController",
                             controller_model_description(),
-                            [*PLUMBING, NATIVE_SOURCES.parent / "kernel" / "twin_math.h",
+                            [*PLUMBING, NATIVE_SOURCES / "twin_math.h",
                              NATIVE_SOURCES / "industrial_servo.h", NATIVE_SOURCES / "industrial_servo.c",
                              NATIVE_SOURCES / "position_controller.c"],
-                            generated={CONTROLLER_HEADER: controller_header()},
+                            generated={CONTROLLER_HEADER: controller_header(),
+                                       "servo_settings.h": generate.servo_settings_header()},
                             documentation=controller_documentation(), extra_cflags=extra_cflags, win64=win64)
 
 

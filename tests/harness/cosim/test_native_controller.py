@@ -1,4 +1,4 @@
-"""The native (plain C) PositionController.fmu (harness/cosim/native_build.py, double_worm_drive/native/).
+"""The native (plain C) PositionController.fmu (harness/cosim/native_build.py, double_worm_drive/c/).
 
 It must be the pythonfmu controller without Python: the same variables, the same outputs bit for
 bit (same operations in the same order, -ffp-contract=off, the same libm), every illegal FMI call
@@ -542,7 +542,7 @@ def test_native_controller_validates_and_declares_its_capabilities(native_fmu):
         assert {n for n in names if n.startswith("sources/")} == {
             "sources/fmi2_slave.c", "sources/fmi2_slave.h", "sources/industrial_servo.c",
             "sources/industrial_servo.h", "sources/position_controller.c", "sources/position_controller_variables.h",
-            "sources/twin_math.h"}  # no FMI headers: not ours to ship
+            "sources/servo_settings.h", "sources/twin_math.h"}  # no FMI headers: not ours to ship
         assert md.guid.encode() in z.read("sources/position_controller_variables.h")
 
 

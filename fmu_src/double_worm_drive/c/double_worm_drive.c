@@ -1,7 +1,7 @@
 /* DoubleWormDrive: the double worm-gear anti-backlash rotary-table drive on fmi2_slave, in plain C.
  *
  * The native twin of the pythonfmu slave (slaves/DoubleWormDrive.py) with solver.kernel = 'compiled':
- *   - fmi2ExitInitializationMode (initialize) is DriveModel(values) in C: kernel/drive_setup.c validates
+ *   - fmi2ExitInitializationMode (initialize) is DriveModel(values) in C: c/drive_setup.c validates
  *     the parameters with Python's messages, applies the preset, derives the constants, chooses the
  *     internal step (refusing one above RK4's stability limit), assembles the preloaded start state and
  *     computes energy_reference and signals.calculated_values;
@@ -27,7 +27,6 @@
 #include "drive_setup.h"
 #include "double_worm_drive_variables.h"
 
-#define NUMBER_CHARS 32
 /* "invalid parameters: " and a message of drive_setup.c (fs_log shortens it to FS_MESSAGE_MAX). */
 #define MESSAGE_CHARS (DRIVE_SETUP_MESSAGE_MAX + 32)
 
@@ -38,12 +37,6 @@ typedef struct {
     double x[DRIVE_MAX_STATES], slip[DRIVE_MAX_SLIPS];
     double h, omega_max, energy_reference;
 } dwd_data;
-
-/* parameters.value_text of a float: the format of every number in the model's messages. */
-static const char *number_text(char out[NUMBER_CHARS], double x) {
-    drive_setup_number_text(x, out, NUMBER_CHARS);
-    return out;
-}
 
 /* Python's round(x) for a finite x >= 0: nearest integer, ties to even (independent of the FPU mode). */
 static double round_half_even(double x) {
@@ -128,21 +121,13 @@ static int compute(dwd_data *m, char *msg, size_t n) {
     for (i = 0; i < DWD_N_PARAMETERS && status == DRIVE_SETUP_OK; i++) {
         const fs_variable *v = &dwd_variables[DWD_FIRST_PARAMETER + i];
         const char *field = (const char *)&m->values + v->offset;
-        fmi2Real r;
-        fmi2Integer k;
-        fmi2Boolean b;
-        switch (v->type) {
-        case FS_REAL: memcpy(&r, field, sizeof r); status = drive_setup_set_real_index(&p, i, r, why, sizeof why); break;
-        case FS_INTEGER:
-            memcpy(&k, field, sizeof k);
-            status = drive_setup_set_integer_index(&p, i, k, why, sizeof why);
-            break;
-        case FS_BOOLEAN:
-            memcpy(&b, field, sizeof b);
-            status = drive_setup_set_boolean_index(&p, i, b != fmi2False, why, sizeof why);
-            break;
-        default: status = drive_setup_set_string_index(&p, i, field, why, sizeof why); break;
-        }
+        static const int types[] = {DRIVE_VALUE_REAL, DRIVE_VALUE_INTEGER, DRIVE_VALUE_BOOLEAN, DRIVE_VALUE_STRING};
+        fmi2Real r = 0.0;
+        fmi2Integer k = 0; /* fmi2Boolean is an int too */
+        if (v->type == FS_REAL) memcpy(&r, field, sizeof r);
+        if (v->type == FS_INTEGER || v->type == FS_BOOLEAN) memcpy(&k, field, sizeof k);
+        status = drive_setup_set_index(&p, i, types[v->type], r, k, v->type == FS_STRING ? field : NULL, why,
+                                       sizeof why);
     }
     if (status == DRIVE_SETUP_OK)
         status = drive_setup(&p, &m->k, m->x, m->slip, &m->h, &m->omega_max, &m->energy_reference, why, sizeof why);
@@ -206,7 +191,7 @@ static fmi2Status step(fs_instance *fi, fmi2Real t, fmi2Real step_size) {
     dwd_data *m = (dwd_data *)fi->data;
     const dwd_values *v = &m->values;
     const double inputs[3] = {v->motorA_torque, v->motorB_torque, v->table_loadTorque};
-    char a[NUMBER_CHARS], b[NUMBER_CHARS], c[NUMBER_CHARS];
+    char a[TWIN_NUMBER_CHARS], b[TWIN_NUMBER_CHARS], c[TWIN_NUMBER_CHARS];
     double hh;
     long n;
     int i, status;
@@ -226,7 +211,7 @@ static fmi2Status step(fs_instance *fi, fmi2Real t, fmi2Real step_size) {
         return fmi2Error;
     }
     if (substeps(m->h, step_size, &n, &hh) != 0) {
-        char d[NUMBER_CHARS], e[NUMBER_CHARS];
+        char d[TWIN_NUMBER_CHARS], e[TWIN_NUMBER_CHARS];
         /* integrator.too_many_substeps_message, word for word */
         fs_log(fi, fmi2Error, "doStep at t = %s s, step %s s: communication step size %s s needs more than "
                "MAX_SUBSTEPS = %ld internal steps of %s s, the most one step may take; split it into steps of at "
