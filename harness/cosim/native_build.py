@@ -52,6 +52,8 @@ from xml.etree import ElementTree as ET
 
 import double_worm_drive
 from double_worm_drive import controller_interface as ci
+from double_worm_drive.compiled import C_DIR
+from double_worm_drive.kernel import generate
 from harness.fmu_build import toolchain
 from harness.fmu_build.variable_tables import CONTROLLER_HEADER, GUID_PLACEHOLDER, controller_header, controller_variables
 from harness.fmu_build.toolchain import WIN64_CC, win64_compiler  # noqa: F401 - this module's API too
