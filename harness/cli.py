@@ -19,6 +19,7 @@ from pathlib import Path
 
 from harness import commands
 from harness.cosim.master import DEFAULT_FMU, require_fmu
+from harness.experiments.registry import COMMANDS as EXPERIMENT_COMMANDS, Option
 from harness.progress import design_notice, end_line
 from harness.servo.defaults import (BASELINE_CONTROLLER, CONTROLLERS, LOOPS, QEC_AMPLITUDES, QEC_COMMISSION_FREQUENCY,
                                     QEC_SCORE_FREQUENCIES, QEC_TIMES)
@@ -188,6 +189,21 @@ def param_item(text: str) -> tuple[str, object]:
     return name.strip(), number
 
 
+#: The argument types an experiment's option names (:attr:`harness.experiments.registry.Option.kind`).
+ARGUMENT_TYPES = {"positive": positive, "non_negative": non_negative, "finite": finite, "angles": angles}
+
+
+def argument_type(option: Option):
+    """The argparse type of an experiment's option: its kind's parser, with its bound (None for a choice)."""
+    if option.kind == "choice":
+        return None
+    if option.kind == "count":
+        return at_least(option.minimum)
+    if option.kind == "numbers":
+        return number_list(ARGUMENT_TYPES[option.item])
+    return ARGUMENT_TYPES[option.kind]
+
+
 def fmu_file(text: str) -> Path:
     """An existing FMU file (the message says how to build the default one)."""
     try:
@@ -245,11 +261,7 @@ def _install_sigint():
 EXAMPLES = {
     "build": "--out dist",
     "demo": "--jobs 2",
-    "lost-motion": "--drive single-b20 --positions 0,90 --repeats 2",
-    "iso230": "--drive double-ff --loop full --runs 3",
-    "reversal": "--drive double-b20 --kind triangle --amplitude 1",
-    "load-reversal": "--drive single-b20-bc --torque 300",
-    "preload": "--preloads 1100,1150,1200",
+    **{entry.name: entry.example for entry in EXPERIMENT_COMMANDS},
     "compare": "--short --drives double,single-b20 --jobs 2",
     "sweep": "examples/sweep_backlash_gains.toml --jobs 2",
     "tune": "--drives double-b20 --map --jobs 2",
@@ -313,43 +325,13 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
                    commands.cmd_demo)
     matrix_args(demo, 2, DEMO_DRIVES)
 
-    lm = command("lost-motion", "approach positions from both sides; lost motion in arcsec (seconds)",
-                 commands.cmd_lost_motion)
-    drive_args(lm)
-    lm.add_argument("--positions", type=angles, default="0,90,200", help="degrees, comma-separated")
-    lm.add_argument("--repeats", type=at_least(1), default=3, help="approaches per side and position")
-
-    iso = command("iso230", "ISO 230-2 bidirectional positioning test of the rotary axis (seconds)",
-                  commands.cmd_iso230)
-    drive_args(iso)
-    iso.add_argument("--runs", type=at_least(2), default=5, help="runs per direction (ISO: 5)")
-    iso.add_argument("--n-targets", type=at_least(2), default=9, help="number of targets (ISO: >= 8)")
-    iso.add_argument("--targets", type=angles, default=None,
-                     help="explicit targets in degrees, comma-separated (default: --n-targets irregular targets)")
-
-    rev = command("reversal", "sine or triangle tracking with reversals: spike, delay, RMS error (seconds)",
-                  commands.cmd_reversal)
-    drive_args(rev)
-    rev.add_argument("--kind", choices=["sine", "triangle"], default="sine", help="reference shape")
-    rev.add_argument("--amplitude", type=positive, default=0.5, help="amplitude [deg]")
-    rev.add_argument("--cycles", type=at_least(2), default=3, help="number of cycles (the first fades in from rest)")
-    rev.add_argument("--band", type=positive, default=1.0,
-                     help="error band [arcsec] that ends a reversal's window (else the next reversal ends it)")
-
-    lrv = command("load-reversal", "servo-on load reversal: the table held while a load torque reverses, "
-                                   "as a cutting force does (seconds)", commands.cmd_load_reversal)
-    drive_args(lrv)
-    lrv.add_argument("--torque", type=positive, default=200.0, help="table load amplitude [N.m]")
-
-    pre = command("preload", "preload sufficiency: lost motion under steady + alternating table load (seconds)",
-                  commands.cmd_preload)
-    pre.add_argument("--preloads", type=number_list(non_negative), default="500,800,1000,1100,1200,1500,2000",
-                     help="assembly forces [N], comma-separated")
-    pre.add_argument("--steady-load", type=finite, default=-400.0, help="steady table torque [N.m]")
-    pre.add_argument("--disturbance", type=non_negative, default=200.0, help="alternating torque amplitude [N.m]")
-    pre.add_argument("--frequency", type=positive, default=10.0, help="disturbance frequency [Hz]")
-    pre.add_argument("--backlash", type=non_negative, default=10.0, help="gear-mesh half-gap b [um]")
-    pre.add_argument("--threshold", type=positive, default=0.5, help="lost-motion threshold [arcsec]")
+    for entry in EXPERIMENT_COMMANDS:
+        p = command(entry.name, entry.summary, getattr(commands, entry.command))
+        if entry.closed_loop:
+            drive_args(p)
+        for option in entry.options:
+            p.add_argument(option.flag, type=argument_type(option), default=option.default, help=option.help,
+                           choices=list(option.choices) if option.choices else None)
 
     cmp_ = command("compare", "comparison matrix: drives x loops, lost motion, reversal, ISO 230-2 "
                               "(minutes for the full matrix)", commands.cmd_compare,

@@ -15,26 +15,21 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Mapping
 
+from harness.experiments.registry import CASE_EXPERIMENTS
 from harness.servo.defaults import DEFAULT_CONTROLLER, default_controller
 
-EXPERIMENTS = ("step", "reversal", "lost-motion", "iso230", "rest", "tuning")
+#: The experiments a case can name (:data:`harness.experiments.registry.CASE_EXPERIMENTS`).
+EXPERIMENTS = tuple(e.name for e in CASE_EXPERIMENTS)
 #: Default options per experiment (angles in degrees, times in s).
-DEFAULT_OPTIONS = {
-    "step": {"amplitude_deg": 0.01, "duration": 0.4},
-    "reversal": {"kind": "sine", "amplitude_deg": 0.5, "frequency": 0.5, "cycles": 2},
-    "lost-motion": {"positions_deg": [30.0], "repeats": 1},
-    "iso230": {"n_targets": 9, "runs": 5},
-    "rest": {"target_deg": 0.0573, "settle": 0.6, "observe": 0.6},
-    "tuning": {"step_amplitude_deg": 0.01, "n_targets": 3, "runs": 2, "sine_cycles": 2},
-}
+DEFAULT_OPTIONS = {e.name: e.default_case_options() for e in CASE_EXPERIMENTS}
+_CASE_OPTIONS = [o for e in CASE_EXPERIMENTS for o in e.case_options]
 #: Allowed values of the string options.
-OPTION_CHOICES = {"kind": ("sine", "triangle")}
-#: Ranges (low, high) of the numeric options, low excluded for the times, amplitudes and the frequency:
-#: a run of at most an hour of simulated time, angles within one turn, counts that end.
-OPTION_RANGES = {"duration": (0.0, 3600.0), "settle": (0.0, 3600.0), "observe": (0.0, 3600.0),
-                 "amplitude_deg": (0.0, 180.0), "step_amplitude_deg": (0.0, 180.0), "frequency": (0.0, 1000.0),
-                 "target_deg": (-360.0, 360.0), "positions_deg": (-360.0, 360.0), "cycles": (1, 1000),
-                 "sine_cycles": (1, 1000), "repeats": (1, 1000), "runs": (1, 1000), "n_targets": (1, 1000)}
+OPTION_CHOICES = {o.name: o.choices for o in _CASE_OPTIONS if o.choices}
+#: Ranges (low, high) of the numeric options, low excluded but for the angles (:class:`CaseOption`); an option
+#: of one name has one range in every experiment.
+OPTION_RANGES = {o.name: o.bounds for o in _CASE_OPTIONS if o.bounds}
+#: The numeric options whose range includes its low end.
+_LOW_INCLUDED = {o.name for o in _CASE_OPTIONS if o.low_included}
 #: Largest magnitude of a controller gain: beyond it the torque demand overflows (the torque limit is 20 N.m).
 GAIN_MAX = 1e12
 
@@ -216,7 +211,7 @@ def _range_problem(name: str, value) -> str | None:
     if isinstance(low, int):  # a count: a whole number in [low, high]
         ok = float(value).is_integer() and low <= value <= high
         allowed = f"a whole number in [{low}, {high}]"
-    elif name in ("target_deg", "positions_deg"):
+    elif name in _LOW_INCLUDED:
         ok, allowed = low <= value <= high, f"[{low:g}, {high:g}]"
     else:
         ok, allowed = low < value <= high, f"({low:g}, {high:g}]"
@@ -437,13 +432,3 @@ def build_config(case: Case):
             config.gains = new
     return config
 
-
-def _options(case: Case) -> dict:
-    if case.experiment not in EXPERIMENTS:
-        raise ValueError(f"unknown experiment {case.experiment!r}; choose from {', '.join(EXPERIMENTS)}")
-    opts = {**DEFAULT_OPTIONS[case.experiment], **case.options}
-    bad = sorted(set(opts) - set(DEFAULT_OPTIONS[case.experiment]))
-    if bad:
-        raise ValueError(f"unknown option(s) {', '.join(bad)} for experiment {case.experiment!r}; "
-                         f"allowed: {', '.join(DEFAULT_OPTIONS[case.experiment])}")
-    return opts

@@ -31,6 +31,7 @@ from harness.cosim.backends import LocalBackend, load_error, sigint_ignored
 from harness.campaigns.cases import Case, build_config, case_options
 from harness.campaigns.cost import tuning_cost
 from harness.cosim.master import require_fmu
+from harness.experiments.registry import ISO_SYMBOLS, experiment, iso_key
 from harness.metrics.keys import REVERSAL, REVERSAL_SPIKE, SWEEP_ALIASES, with_aliases
 from harness.campaigns.tables import json_default, read_rows, save_table
 from harness.progress import ProgressCallback
@@ -51,34 +52,62 @@ def step_response(master, config, amplitude: float, duration: float) -> dict:
 
 
 def run_experiment(master, case: Case) -> dict:
-    """Run the case's experiment on ``master``; returns its metrics (flat dict of numbers)."""
+    """Run the case's experiment on ``master``; returns its metrics (flat dict of numbers).
+
+    The experiment's ``case_run`` function (:mod:`harness.experiments.registry`) runs it with the
+    case's options merged onto their defaults.
+    """
+    opts = case_options(case)
+    return experiment(case.experiment).function("case_run")(master, build_config(case), opts)
+
+
+def step_case(master, config, opts: dict) -> dict:
+    """Sweep case ``step``: :func:`step_response` to ``amplitude_deg`` over ``duration`` [s]."""
+    return step_response(master, config, math.radians(opts["amplitude_deg"]), opts["duration"])
+
+
+def reversal_case(master, config, opts: dict) -> dict:
+    """Sweep case ``reversal``: the reversal metrics, with their sweep aliases for this release."""
+    from harness.experiments import tracking
+
+    r, _ = tracking.reversal(master, config, opts["kind"], amplitude=math.radians(opts["amplitude_deg"]),
+                             frequency=opts["frequency"], cycles=int(opts["cycles"]))
+    return with_aliases({key: r[key] for key in REVERSAL}, SWEEP_ALIASES)
+
+
+def lost_motion_case(master, config, opts: dict) -> dict:
+    """Sweep case ``lost-motion``: at ``positions_deg``, ``repeats`` approaches per side."""
+    from harness.experiments.positioning import lost_motion
+
+    r, _ = lost_motion(master, config, [math.radians(p) for p in opts["positions_deg"]], repeats=int(opts["repeats"]))
+    return _with_status(r, {"lost_motion_arcsec": r["lost_motion_arcsec"]})
+
+
+def iso230_case(master, config, opts: dict) -> dict:
+    """Sweep case ``iso230``: ``n_targets`` rotary targets, ``runs`` runs; the figures as ``iso_<symbol>_arcsec``."""
+    from harness.experiments.positioning import iso230_test
+    from harness.metrics.iso230 import rotary_targets
+
+    r, _ = iso230_test(master, config, rotary_targets(int(opts["n_targets"])), runs=int(opts["runs"]))
+    return _with_status(r, {iso_key(k): r[k] for k in ISO_SYMBOLS})
+
+
+def rest_case(master, config, opts: dict) -> dict:
+    """Sweep case ``rest``: held at ``target_deg``; the limit cycle's amplitude and period."""
+    from harness.experiments.tracking import hold_at_rest
+
+    r, _ = hold_at_rest(master, config, math.radians(opts["target_deg"]), settle=opts["settle"],
+                        observe=opts["observe"])
+    return {"rest_amplitude_arcsec": r["amplitude_arcsec"], "rest_period_s": r["period_s"],
+            "limit_cycle": bool(r["limit_cycle"]), "rest_error_arcsec": r["mean_error_arcsec"]}
+
+
+def tuning_case(master, config, opts: dict) -> dict:
+    """Sweep case ``tuning``: abridged ISO cycle + sine reversal + step, and the documented cost."""
     from harness.experiments import positioning as ex
     from harness.experiments import tracking
 
-    opts = case_options(case)
-    config = build_config(case)
-    rad = math.radians
-    e = case.experiment
-    if e == "step":
-        return step_response(master, config, rad(opts["amplitude_deg"]), opts["duration"])
-    if e == "reversal":
-        r, _ = tracking.reversal(master, config, opts["kind"], amplitude=rad(opts["amplitude_deg"]),
-                           frequency=opts["frequency"], cycles=int(opts["cycles"]))
-        return with_aliases({key: r[key] for key in REVERSAL}, SWEEP_ALIASES)
-    if e == "lost-motion":
-        r, _ = ex.lost_motion(master, config, [rad(p) for p in opts["positions_deg"]], repeats=int(opts["repeats"]))
-        return _with_status(r, {"lost_motion_arcsec": r["lost_motion_arcsec"]})
-    if e == "iso230":
-        from harness.metrics.iso230 import rotary_targets
-
-        r, _ = ex.iso230_test(master, config, rotary_targets(int(opts["n_targets"])), runs=int(opts["runs"]))
-        return _with_status(r, {f"iso_{k}_arcsec": r[k] for k in ("A", "B", "R", "E", "M")})
-    if e == "rest":
-        r, _ = tracking.hold_at_rest(master, config, rad(opts["target_deg"]), settle=opts["settle"], observe=opts["observe"])
-        return {"rest_amplitude_arcsec": r["amplitude_arcsec"], "rest_period_s": r["period_s"],
-                "limit_cycle": bool(r["limit_cycle"]), "rest_error_arcsec": r["mean_error_arcsec"]}
-    # tuning: abridged ISO cycle + sine reversal + step, and the documented cost
-    st = step_response(master, config, rad(opts["step_amplitude_deg"]), 0.4)
+    st = step_response(master, config, math.radians(opts["step_amplitude_deg"]), 0.4)
     rev, _ = tracking.reversal(master, config, "sine", cycles=int(opts["sine_cycles"]))
     iso, _ = ex.iso230_test(master, config, abridged_targets(int(opts["n_targets"])), runs=int(opts["runs"]))
     cost = tuning_cost(iso["A"], rev[REVERSAL_SPIKE], st["settling_time_s"])

@@ -42,7 +42,7 @@ from harness.cosim.master import SimulationError
 from harness.experiments.positioning import APPROACH, JAMMED, OK, commission, iso230_test, lost_motion
 from harness.experiments.tracking import load_reversal, reversal
 from harness.metrics.iso230 import rotary_targets
-from harness.metrics.keys import LOAD_REVERSAL, REVERSAL
+from harness.experiments.registry import MATRIX
 from harness.progress import ProgressCallback
 from harness.servo.defaults import LOOPS, control_step, default_controller
 from harness.servo.drives import ALIASES, BACKLASH_COMPENSATED, DRIVES, make_config
@@ -58,8 +58,7 @@ DEMO_DRIVES = ("double", "double-b20", "double-ff-b20", "ebias-b20", "single-b20
 #: ``status`` of a cell whose FMU refused a step with its divergence guard.
 DIVERGED = "diverged"
 #: The figures of each experiment of a cell, by the experiment's name in ``raw`` and ``experiment_status``.
-FIGURES = {"lost_motion": ("lost_motion_arcsec",), "reversal": REVERSAL, "load_reversal": LOAD_REVERSAL,
-           "iso230": tuple(f"iso_{k}_arcsec" for k in ("A", "B", "R", "E", "M"))}
+FIGURES = {e.matrix: e.figures for e in MATRIX}
 #: What the mark in a table or figure means (printed under the table when a cell carries it).
 MARK_NOTES = {
     JAMMED: f"the table stopped farther from a target than the final approach ({APPROACH * 1e3:g} mrad, "
@@ -117,6 +116,26 @@ class MatrixScope:
     iso_runs: int = 5
 
 
+def lost_motion_cell(master, config, scope: MatrixScope, progress: ProgressCallback | None = None):
+    """A cell's lost motion: at ``scope.positions``, ``scope.repeats`` approaches per side."""
+    return lost_motion(master, config, list(scope.positions), repeats=scope.repeats, progress=progress)
+
+
+def reversal_cell(master, config, scope: MatrixScope, progress: ProgressCallback | None = None):
+    """A cell's sine reversal over ``scope.sine_cycles`` cycles."""
+    return reversal(master, config, "sine", cycles=scope.sine_cycles)
+
+
+def load_reversal_cell(master, config, scope: MatrixScope, progress: ProgressCallback | None = None):
+    """A cell's servo-on load reversal at its default torque."""
+    return load_reversal(master, config)
+
+
+def iso230_cell(master, config, scope: MatrixScope, progress: ProgressCallback | None = None):
+    """A cell's ISO 230-2 test at ``scope.iso_targets``, ``scope.iso_runs`` runs."""
+    return iso230_test(master, config, list(scope.iso_targets), runs=scope.iso_runs)
+
+
 #: The full matrix: lost motion at 3 positions x 2 repeats, 2 sine cycles, ISO 230-2 with 9 targets x 5 runs.
 FULL = MatrixScope()
 #: The demo's short matrix: lost motion at one position, one sine cycle, no ISO 230-2.
@@ -142,17 +161,14 @@ def measure_cell(master, drive: str, loop: str, scope: MatrixScope = FULL, contr
         config = commission(master, make_config(drive, loop, step=step, controller=controller))
         row["gains"] = config.settings_report()
         row["plant"] = validate(config.plant)
-        runs = {"lost_motion": lambda: lost_motion(master, config, list(scope.positions), repeats=scope.repeats,
-                                                   progress=progress),
-                "reversal": lambda: reversal(master, config, "sine", cycles=scope.sine_cycles),
-                "load_reversal": lambda: load_reversal(master, config)}
-        if scope.iso_targets is not None:
-            runs["iso230"] = lambda: iso230_test(master, config, list(scope.iso_targets), runs=scope.iso_runs)
-        row["raw"] = {"lost_motion": None, "reversal": None, "load_reversal": None, "iso230": None}
+        # the full scope (ISO 230-2 targets given) also runs the experiments the short matrix leaves out
+        runs = [e for e in MATRIX if e.in_short or scope.iso_targets is not None]
+        row["raw"] = dict.fromkeys(FIGURES)
         row["experiment_status"], reasons, raw_figures = {}, [], {}
-        for name, run in runs.items():
+        for entry in runs:
+            name = entry.matrix
             try:
-                result, _ = run()
+                result, _ = entry.function("cell_run")(master, config, scope, progress)
             except SimulationError as exc:
                 if not diverged(exc):
                     raise
@@ -161,8 +177,7 @@ def measure_cell(master, drive: str, loop: str, scope: MatrixScope = FULL, contr
                 row.update(dict.fromkeys(FIGURES[name]))
                 continue
             row["raw"][name] = result
-            figures = {key: result[key.removeprefix("iso_").removesuffix("_arcsec") if name == "iso230" else key]
-                       for key in FIGURES[name]}
+            figures = {key: result[entry.result_key(key)] for key in FIGURES[name]}
             status = row["experiment_status"][name] = result.get("status", OK)
             if status == OK:
                 row.update(figures)
@@ -233,17 +248,12 @@ def format_matrix(rows: list[dict], markdown: bool = False) -> str:
     (:func:`cell_mark`), and a note under the table says what the mark means.  With rows of more
     than one servo a ``servo`` column names each row's.
     """
-    with_iso = any("iso_A_arcsec" in r or "iso230" in r.get("experiment_status", {}) for r in rows)
+    shown = [e for e in MATRIX if e.in_short or any(e.figures[0] in r or e.matrix in r.get("experiment_status", {})
+                                                    for r in rows)]
     servos = len({r.get("controller") for r in rows}) > 1
     first = 3 if servos else 2
-    head = ["drive", "loop"] + (["servo"] if servos else []) + [
-        "lost motion", "rev. spike", "rev. delay ms", "rev. RMS", "load peak", "load settled"]
-    columns = [("lost_motion_arcsec", 2, 1.0), ("reversal_spike_arcsec", 2, 1.0), ("reversal_delay_s", 0, 1e3),
-               ("reversal_rms_arcsec", 2, 1.0), ("load_reversal_peak_arcsec", 2, 1.0),
-               ("load_reversal_settled_arcsec", 2, 1.0)]
-    if with_iso:
-        head += ["ISO A", "ISO B", "ISO R"]
-        columns += [(f"iso_{k}_arcsec", 2, 1.0) for k in ("A", "B", "R")]
+    columns = [c for e in shown for c in e.columns]
+    head = ["drive", "loop"] + (["servo"] if servos else []) + [c.label for c in columns]
     lines, marks = [], []
     for r in rows:
         name = [r["drive"], r["loop"]] + ([str(r.get("controller"))] if servos else [])
@@ -251,9 +261,9 @@ def format_matrix(rows: list[dict], markdown: bool = False) -> str:
             lines.append(name + [r["status"]] + [""] * (len(head) - first - 1))
             continue
         cells = list(name)
-        for key, digits, scale in columns:
-            mark = cell_mark(r, key)
-            cells.append(mark if mark else _fmt(r.get(key), digits, scale))
+        for column in columns:
+            mark = cell_mark(r, column.key)
+            cells.append(mark if mark else _fmt(r.get(column.key), column.digits, column.scale))
             if mark and mark not in marks:
                 marks.append(mark)
         lines.append(cells)
