@@ -220,7 +220,7 @@ EXPERIMENTS = (
     Experiment(
         "step", "harness.campaigns.runner:step_response", case_run="harness.campaigns.runner:step_case",
         case_options=(CaseOption("amplitude_deg", 0.01, 0.0, 180.0), CaseOption("duration", 0.4, 0.0, _HOUR)),
-        metrics=("overshoot_percent", "rise_time_s", "settling_time_s", "final_error_arcsec"),
+        metrics=("overshoot_percent", "settling_time_s", "rise_time_s", "final_error_arcsec"),
         cost=(CostTerm("settling_s", "settling_time_s", 100.0),)),
     Experiment(
         "rest", "harness.experiments.tracking:hold_at_rest", case_run="harness.campaigns.runner:rest_case",
