@@ -40,9 +40,9 @@ from double_worm_drive.parameters import validate
 from harness.cosim.backends import LocalBackend, load_error
 from harness.cosim.master import SimulationError
 from harness.experiments.positioning import APPROACH, JAMMED, OK, commission, iso230_test, lost_motion
+from harness.experiments.registry import MATRIX
 from harness.experiments.tracking import load_reversal, reversal
 from harness.metrics.iso230 import rotary_targets
-from harness.experiments.registry import MATRIX
 from harness.progress import ProgressCallback
 from harness.servo.defaults import LOOPS, control_step, default_controller
 from harness.servo.drives import ALIASES, BACKLASH_COMPENSATED, DRIVES, make_config

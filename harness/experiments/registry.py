@@ -156,8 +156,8 @@ _REVERSAL_COLUMNS = (Column(REVERSAL[0], "rev. spike"), Column(REVERSAL[1], "rev
 
 EXPERIMENTS = (
     Experiment(
-        "lost-motion", "harness.experiments.positioning:lost_motion", case_run="harness.campaigns.runner:lost_motion_case",
-        cell_run="harness.experiments.matrix:lost_motion_cell",
+        "lost-motion", "harness.experiments.positioning:lost_motion",
+        case_run="harness.campaigns.runner:lost_motion_case", cell_run="harness.experiments.matrix:lost_motion_cell",
         summary="approach positions from both sides; lost motion in arcsec (seconds)",
         example="--drive single-b20 --positions 0,90 --repeats 2", command="cmd_lost_motion", closed_loop=True,
         options=(Option("--positions", "angles", "0,90,200", "degrees, comma-separated"),
