@@ -6,7 +6,7 @@ run on the code of release 0.2's tree before the experiment registry
 checkout): every subcommand's ``--help``, every option's name, default,
 choices and help, each string default as its type converts it, the sweep
 cases' experiments and option defaults, choices and ranges, the tuning
-cost's weights and the comparison matrix's columns.  The test computes the
+cost's weights and report table, and the comparison matrix's columns.  The test computes the
 same from the code under test; any difference is a change of a public
 interface.
 """
@@ -64,6 +64,24 @@ def _matrix_tables() -> dict:
             "short": format_matrix([short])}
 
 
+def _tuning_table() -> list[str]:
+    """The tuning report's Markdown table from a made-up refinement result of each controller kind."""
+    from harness.campaigns.tables import tuning_header, tuning_rows
+
+    lines = tuning_header()
+    for controller, kp, ki in (("pid", "kp", "ki"), ("cascade", "kv", "ki_v")):
+        best = {"case": "b", f"gain.{kp}": 12.5, f"gain.{ki}": 0.75, "m.cost": 3.25, "m.iso_A_arcsec": 1.125,
+                "m.reversal_spike_arcsec": 2.5, "m.settling_time_s": 0.0125, "lin.pm_deg": 50.0, "lin.gm_dB": 7.5,
+                "lin.bandwidth_rad_s": 300.0}
+        design = {"controller": controller, "gains": {kp: 10.0, ki: 0.5},
+                  "linear": {"pm_deg": 55.0, "gm_dB": 8.0, "bandwidth_rad_s": 250.0}}
+        lines += tuning_rows(controller, {"design": design, "best": best, "runs": 9,
+                                          "at_design": {**best, "status": "ok", "m.cost": 4.5},
+                                          "best_ignoring_margins": {**best, "case": "free", "m.cost": 2.0},
+                                          "rejected_by_margins": 2})
+    return lines
+
+
 def snapshot() -> dict:
     """The public interfaces of the importable ``harness`` (see the module docstring)."""
     from harness.campaigns import cases
@@ -92,6 +110,7 @@ def snapshot() -> dict:
                   "option_ranges": {k: list(v) for k, v in cases.OPTION_RANGES.items()}},
         "cost_weights": cost_weights(),
         "matrix": _matrix_tables(),
+        "tuning_table": _tuning_table(),
     }
 
 
