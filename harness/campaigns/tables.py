@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from harness.experiments.matrix import DIVERGED, MARK_NOTES, diverged_status
+from harness.experiments.registry import COST_TERMS
 
 #: Columns that differ between runs of the same case (wall times, worker identity).
 RUNTIME_COLUMNS = ("runtime_s", "dostep_s", "worker")
@@ -57,7 +58,7 @@ def read_rows(path: Path) -> list[dict]:
 def tuning_header() -> list[str]:
     """Header lines of the Markdown tuning table (one row per tuned drive)."""
     return ["| drive | linear Kp, Ki | linear PM / GM / bandwidth | co-sim runs | best Kp, Ki (margins kept) | "
-            "cost at design | best cost | best A / spike / settling | best PM / GM / bandwidth |",
+            f"cost at design | best cost | best {' / '.join(t.label for t in COST_TERMS)} | best PM / GM / bandwidth |",
             "|---|---|---|---|---|---|---|---|---|"]
 
 
@@ -73,18 +74,22 @@ def tuning_rows(drive: str, r: dict) -> list[str]:
         f"{lin['gm_dB']:.1f} dB / {lin['bandwidth_rad_s']:.0f} rad/s | {r['runs']} | "
         f"{best[f'gain.{kp}']:.4g}, {best[f'gain.{ki}']:.4g} | "
         f"{at['m.cost'] if at and at['status'] == 'ok' else float('nan'):.1f} | {best['m.cost']:.1f} | "
-        f"{best['m.iso_A_arcsec']:.2f} / {best['m.reversal_spike_arcsec']:.1f} / {best['m.settling_time_s']:.3f} | "
+        f"{_cost_terms(best)} | "
         f"{best['lin.pm_deg']:.0f} deg / {best['lin.gm_dB']:.1f} dB / {best['lin.bandwidth_rad_s']:.0f} rad/s |"]
     free = r.get("best_ignoring_margins")
     if free is not None and free["case"] != best["case"]:
         lines.append(f"| {drive}, margins ignored | | | | {free[f'gain.{kp}']:.4g}, {free[f'gain.{ki}']:.4g} | "
-                     f"| {free['m.cost']:.1f} | {free['m.iso_A_arcsec']:.2f} / {free['m.reversal_spike_arcsec']:.1f} / "
-                     f"{free['m.settling_time_s']:.3f} | {free['lin.pm_deg']:.0f} deg / "
+                     f"| {free['m.cost']:.1f} | {_cost_terms(free)} | {free['lin.pm_deg']:.0f} deg / "
                      f"{free['lin.gm_dB']:.1f} dB / {free['lin.bandwidth_rad_s']:.0f} rad/s |")
     if r.get("rejected_by_margins"):
         lines.append(f"| {drive}: {r['rejected_by_margins']} candidates rejected by the linear margins "
                      f"without a co-simulation | | | | | | | | |")
     return lines
+
+
+def _cost_terms(row: dict) -> str:
+    """The metrics a sweep row's cost weighs (:data:`harness.experiments.registry.COST_TERMS`), ``A / spike / ...``."""
+    return " / ".join(f"{row[f'm.{t.metric}']:.{t.digits}f}" for t in COST_TERMS)
 
 
 def limit_cycle_rows(maps: list[dict]) -> list[str]:

@@ -89,11 +89,14 @@ class Column:
 
 @dataclass(frozen=True)
 class CostTerm:
-    """A term of the tuning cost J: its name in ``cost_weights``, the sweep metric it weighs, and its weight."""
+    """A term of the tuning cost J: its name in ``cost_weights``, the sweep metric it weighs, its weight, and its
+    heading and decimals in the tuning report's table."""
 
     name: str
     metric: str
     weight: float
+    label: str
+    digits: int
 
 
 @dataclass(frozen=True)
@@ -180,7 +183,7 @@ EXPERIMENTS = (
         matrix="iso230", figures=tuple(iso_key(s) for s in ISO_SYMBOLS),
         columns=tuple(Column(iso_key(s), f"ISO {s}") for s in ("A", "B", "R")), in_short=False,
         result_keys=tuple((iso_key(s), s) for s in ISO_SYMBOLS),
-        cost=(CostTerm("A", iso_key("A"), 1.0),)),
+        cost=(CostTerm("A", iso_key("A"), 1.0, "A", 2),)),
     Experiment(
         "reversal", "harness.experiments.tracking:reversal", case_run="harness.campaigns.runner:reversal_case",
         cell_run="harness.experiments.matrix:reversal_cell",
@@ -196,7 +199,7 @@ EXPERIMENTS = (
                       CaseOption("cycles", 2, 1, _COUNT)),
         metrics=(*REVERSAL, *SWEEP_ALIASES),
         matrix="reversal", figures=REVERSAL, columns=_REVERSAL_COLUMNS,
-        cost=(CostTerm("spike", REVERSAL_SPIKE, 0.5),)),
+        cost=(CostTerm("spike", REVERSAL_SPIKE, 0.5, "spike", 1),)),
     Experiment(
         "load-reversal", "harness.experiments.tracking:load_reversal",
         cell_run="harness.experiments.matrix:load_reversal_cell",
@@ -221,7 +224,7 @@ EXPERIMENTS = (
         "step", "harness.campaigns.runner:step_response", case_run="harness.campaigns.runner:step_case",
         case_options=(CaseOption("amplitude_deg", 0.01, 0.0, 180.0), CaseOption("duration", 0.4, 0.0, _HOUR)),
         metrics=("overshoot_percent", "settling_time_s", "rise_time_s", "final_error_arcsec"),
-        cost=(CostTerm("settling_s", "settling_time_s", 100.0),)),
+        cost=(CostTerm("settling_s", "settling_time_s", 100.0, "settling", 3),)),
     Experiment(
         "rest", "harness.experiments.tracking:hold_at_rest", case_run="harness.campaigns.runner:rest_case",
         case_options=(CaseOption("target_deg", 0.0573, -_TURN, _TURN, low_included=True),

@@ -14,7 +14,7 @@ from harness.cli import build_parser
 from harness.experiments.matrix import FIGURES
 from harness.experiments.registry import (BY_NAME, CASE_EXPERIMENTS, COMMANDS, COST_TERMS, EXPERIMENTS, MATRIX,
                                           experiment)
-from harness.units import key_unit
+from harness.units import key_unit, unit_of
 
 ROOT = Path(__file__).resolve().parents[3]
 #: The options every closed-loop subcommand takes besides its own, and those every subcommand with an FMU takes.
@@ -129,6 +129,7 @@ def test_the_matrix_reads_its_experiments_figures_and_columns():
 
 def test_the_cost_weighs_metrics_that_the_tuning_case_writes():
     assert cost_weights() == {t.name: t.weight for t in COST_TERMS}
+    assert all(unit_of(f"cost_weights.{t.name}") for t in COST_TERMS)  # tune.json's cost_weights have units
     tuning = BY_NAME["tuning"]
     for entry in EXPERIMENTS:
         for term in entry.cost:
