@@ -24,7 +24,8 @@ import time
 from pathlib import Path
 
 from double_worm_drive import integrator
-from double_worm_drive.compiled import CompiledStepper, build_kernel, load_kernel
+from double_worm_drive.compiled import CompiledStepper, load_kernel
+from harness.fmu_build.toolchain import build_kernel
 from double_worm_drive.model import DriveModel
 
 CASES = (

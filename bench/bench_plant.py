@@ -116,7 +116,8 @@ def scipy_comparison() -> None:
         if library is None:
             from tempfile import mkdtemp
 
-            from double_worm_drive.compiled import build_kernel, load_kernel
+            from double_worm_drive.compiled import load_kernel
+            from harness.fmu_build.toolchain import build_kernel
             library = load_kernel(build_kernel(Path(mkdtemp(prefix="bench-kernel-"))))
     except Exception as exc:  # noqa: BLE001 - a benchmark reports what it could not do
         print(f"3. skipped: no compiled kernel ({exc})")

@@ -4,7 +4,7 @@ The kernel is a line-for-line C translation of :mod:`.friction`,
 :mod:`.elements`, :mod:`.equations` and :mod:`.integrator` and gives the
 same results bit for bit (tests/double_worm_drive/test_claim_kernel_equality.py).
 
-* :func:`build_kernel` (build time, in ``harness.fmu_build.toolchain``) generates
+* ``build_kernel`` (build time, in ``harness.fmu_build.toolchain``) generates
   the headers into a build directory, copies the C sources there and
   compiles a shared library with the system C compiler;
 * :func:`load_kernel` loads it as a :class:`KernelLibrary`, which checks that
@@ -14,11 +14,10 @@ same results bit for bit (tests/double_worm_drive/test_claim_kernel_equality.py)
   :func:`.equations.energy`.
 
 This module is what an FMU runs: it imports no build-time code.  The
-generator (:mod:`.kernel.generate`) and the compiler driver
-(``harness.fmu_build.toolchain``, which holds :func:`build_kernel`,
-:func:`compile_library`, :data:`KERNEL_CFLAGS` and :class:`KernelBuildError`)
-are imported only when one of those names is used, which no FMU does.
-Standard library only (ctypes).
+generator (``harness.fmu_build.kernel_headers``) and the compiler driver
+(``harness.fmu_build.toolchain``: ``build_kernel``, ``compile_library``,
+``KERNEL_CFLAGS``, ``KernelBuildError``) sit outside the package the FMUs
+ship.  Standard library only (ctypes).
 """
 from __future__ import annotations
 
@@ -34,8 +33,7 @@ from .integrator import DivergenceError
 from .kernel import interface
 from .signals import OUTPUTS
 
-__all__ = ["KERNEL_CFLAGS", "KernelBuildError", "KernelLoadError", "KernelLibrary", "CompiledStepper",
-           "build_kernel", "load_kernel", "library_filename"]
+__all__ = ["KernelLoadError", "KernelLibrary", "CompiledStepper", "load_kernel", "library_filename"]
 
 #: The one folder of every C source of the package: the kernel (KERNEL_SOURCES), the setup, the native
 #: FMUs, the industrial servo and their shared twin_math.h.  An FMU build compiles the kernel library into
@@ -82,19 +80,6 @@ def shared_library_name(stem: str) -> str:
 def library_filename() -> str:
     """File name of the kernel's shared library on this platform."""
     return shared_library_name("drive_kernel")
-
-
-#: Build-time names kept importable from here (the kernel-equality tests import them); :func:`__getattr__` loads
-#: them on use from the build tooling, ``harness.fmu_build.toolchain``, which no FMU ships or imports.
-_BUILD_TIME = ("KERNEL_CFLAGS", "KernelBuildError", "build_kernel", "compile_library")
-
-
-def __getattr__(name: str):
-    if name in _BUILD_TIME:
-        from harness.fmu_build import toolchain
-
-        return getattr(toolchain, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 # --- load ------------------------------------------------------------------------

@@ -89,21 +89,18 @@ def _documentation_folder(target: Path) -> Path:
     return target
 
 
-#: Build-time files of the physics package, which no FMU ships: the header generators, the compiler
-#: driver and the native setup's test binding; of the C folder ``c/`` only the kernel's sources
-#: (KERNEL_SOURCES) are shipped.  The FMU runs only what it ships, so it cannot import the rest
-#: (tests/harness/cosim/test_claim_self_contained.py).
-BUILD_TIME_FILES = (Path("kernel/generate.py"), Path("kernel/generate_setup.py"), Path("setup_compiled.py"))
-
-
 def _shipped_files(package: Path) -> list[Path]:
-    """The physics package's files that go into an FMU (relative paths): its run-time modules and the kernel's C."""
-    return sorted(rel for rel in (p.relative_to(package) for p in package.rglob("*")
-                                  if p.is_file() and "__pycache__" not in p.parts
-                                  and p.parts[len(package.parts)] != "slaves"
-                                  and (p.parts[len(package.parts)] != "c" or p.name in KERNEL_SOURCES)
-                                  and p.suffix in (".py", ".c", ".h"))
-                  if rel not in BUILD_TIME_FILES)
+    """The physics package's files that go into an FMU (relative paths): its modules and the kernel's C.
+
+    Of the C folder ``c/`` only the kernel's sources (KERNEL_SOURCES) are shipped.  The build tooling
+    (generators, compiler driver, the native setup's test binding) lives in ``harness.fmu_build``,
+    outside the package, so an FMU cannot import it (tests/harness/cosim/test_claim_self_contained.py).
+    """
+    return sorted(p.relative_to(package) for p in package.rglob("*")
+                  if p.is_file() and "__pycache__" not in p.parts
+                  and p.parts[len(package.parts)] != "slaves"
+                  and (p.parts[len(package.parts)] != "c" or p.name in KERNEL_SOURCES)
+                  and p.suffix in (".py", ".c", ".h"))
 
 
 def shipped_names(package: Path, slave: Path) -> tuple[str, str]:

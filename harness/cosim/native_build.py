@@ -53,7 +53,7 @@ from xml.etree import ElementTree as ET
 import double_worm_drive
 from double_worm_drive import controller_interface as ci
 from double_worm_drive.compiled import C_DIR
-from double_worm_drive.kernel import generate
+from harness.fmu_build import kernel_headers
 from harness.fmu_build import toolchain
 from harness.fmu_build.variable_tables import CONTROLLER_HEADER, GUID_PLACEHOLDER, controller_header, controller_variables
 from harness.fmu_build.toolchain import WIN64_CC, win64_compiler  # noqa: F401 - this module's API too
@@ -315,7 +315,7 @@ def build_native_controller(out_dir: Path, extra_cflags: Sequence[str] = (), win
                              NATIVE_SOURCES / "industrial_servo.h", NATIVE_SOURCES / "industrial_servo.c",
                              NATIVE_SOURCES / "position_controller.c"],
                             generated={CONTROLLER_HEADER: controller_header(),
-                                       "servo_settings.h": generate.servo_settings_header()},
+                                       "servo_settings.h": kernel_headers.servo_settings_header()},
                             documentation=controller_documentation(), extra_cflags=extra_cflags, win64=win64)
 
 

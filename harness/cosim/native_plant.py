@@ -25,8 +25,8 @@ of truth and shipped in ``sources/``:
   and the ``fs_variable`` table from the records of ``signals.VARIABLES``, and the maps from the outputs and
   calculated parameters to the kernel's ``DRIVE_OUT_*`` and the setup's
   ``DRIVE_CALC_*`` indices;
-* ``drive_constants.h``, ``drive_parameters.h`` (``kernel/generate.py``) and
-  ``drive_setup_values.h`` (``kernel/generate_setup.py``).
+* ``drive_constants.h``, ``drive_parameters.h`` (``kernel/kernel_headers.py``) and
+  ``drive_setup_values.h`` (``kernel/setup_headers.py``).
 
 Usage: ``python -m harness.cosim.native_plant [OUT_DIR]`` builds the native
 plant, the native controller and the SSP into OUT_DIR (default
@@ -42,7 +42,7 @@ from pathlib import Path
 from xml.etree import ElementTree as ET
 
 import double_worm_drive
-from double_worm_drive.kernel import generate, generate_setup
+from harness.fmu_build import kernel_headers, setup_headers
 from double_worm_drive.signals import VARIABLES
 
 from harness.cosim.build import (
@@ -143,9 +143,9 @@ def plant_documentation() -> str:
 
 def plant_generated_headers() -> dict[str, str]:
     """Every generated header the plant's sources include, by file name."""
-    return {PLANT_HEADER: plant_header(), "drive_constants.h": generate.constants_header(),
-            "drive_parameters.h": generate.parameters_header(),
-            "drive_setup_values.h": generate_setup.setup_values_header()}
+    return {PLANT_HEADER: plant_header(), "drive_constants.h": kernel_headers.constants_header(),
+            "drive_parameters.h": kernel_headers.parameters_header(),
+            "drive_setup_values.h": setup_headers.setup_values_header()}
 
 
 def plant_sources() -> list[Path]:

@@ -1,7 +1,7 @@
 """The C text the FMU build writes: the one escaper of C strings and comments, numbers and macro names.
 
 Every generated header uses these: the kernel's and the setup's
-(``double_worm_drive/kernel/generate.py``, ``generate_setup.py``) and the native FMUs' variable
+(``harness/fmu_build/kernel_headers.py``, ``setup_headers.py``) and the native FMUs' variable
 tables (:mod:`harness.cosim.native_build`, :mod:`harness.cosim.native_plant`).  Standard library
 only; build time, never shipped in an FMU.
 """

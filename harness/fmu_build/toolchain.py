@@ -7,9 +7,9 @@
   reports a failure with the compiler's message (:class:`KernelBuildError`;
   :class:`CompilerNotFound` when there is none).
 * :func:`build_kernel` generates the kernel's headers
-  (:mod:`double_worm_drive.kernel.generate`), copies the C sources next to
+  (:mod:`harness.fmu_build.kernel_headers`), copies the C sources next to
   them and compiles them with :data:`KERNEL_CFLAGS`; :func:`compile_library`
-  is that compile step, which :mod:`double_worm_drive.setup_compiled` uses too.  The native FMUs
+  is that compile step, which :mod:`harness.fmu_build.setup_binding` uses too.  The native FMUs
   (``harness.cosim.native_build``) and the compiled servo compile through
   :func:`compile_shared` with their own flags.
 
@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Sequence
 
 from double_worm_drive.compiled import C_DIR, KERNEL_SOURCES, library_filename
-from double_worm_drive.kernel import generate
+from harness.fmu_build import kernel_headers
 
 __all__ = ["KERNEL_CFLAGS", "WIN64_CC", "CompilerNotFound", "KernelBuildError", "build_kernel", "compile_library",
            "compile_shared", "compiler", "win64_compiler"]
@@ -102,7 +102,7 @@ def build_kernel(out_dir: Path) -> Path:
     """
     out_dir = Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
-    generate.write_headers(out_dir)
+    kernel_headers.write_headers(out_dir)
     for name in KERNEL_SOURCES:
         shutil.copyfile(C_DIR / name, out_dir / name)
     return compile_library(out_dir / library_filename(), [out_dir / "drive_kernel.c"], "the drive kernel")

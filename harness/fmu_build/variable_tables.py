@@ -12,7 +12,7 @@ from __future__ import annotations
 import re
 
 from double_worm_drive import controller_interface, signals
-from double_worm_drive.kernel import generate_setup
+from harness.fmu_build import setup_headers
 from double_worm_drive.parameters import PARAMETERS
 from double_worm_drive.signals import CALCULATED, INPUTS, OUTPUTS
 
@@ -129,7 +129,7 @@ def plant_variables() -> list[dict]:
                      "variability": "continuous" if sig.kind == "Real" else "discrete", "initial": "calculated",
                      "start": None, "index": "DRIVE_OUT_" + macro_name(sig.name),
                      "description": sig.description})
-    numeric = {s.name for s in generate_setup.numeric_calculated()}
+    numeric = {s.name for s in setup_headers.numeric_calculated()}
     for sig in CALCULATED:
         rows.append({"name": sig.name, "type": sig.kind, "causality": "calculatedParameter", "variability": "fixed",
                      "initial": "calculated", "start": None,

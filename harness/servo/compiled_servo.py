@@ -24,7 +24,7 @@ import numpy as np
 from double_worm_drive.compiled import C_DIR
 from double_worm_drive.control.feedforward import FeedForward
 from double_worm_drive.control.industrial import SERVO_MAX_CYCLES, ServoSettings
-from double_worm_drive.kernel.generate import servo_settings_header
+from harness.fmu_build.kernel_headers import servo_settings_header
 
 SOURCES = ("industrial_servo.c", "servo_loop.c")
 HEADERS = ("industrial_servo.h", "twin_math.h")

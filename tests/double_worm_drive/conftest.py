@@ -1,7 +1,7 @@
 """Every physics test here runs twice: on the Python kernel and on the compiled C kernel.
 
 The compiled kernel is built once per session into a temporary folder
-(``double_worm_drive.compiled.build_kernel``) and set as
+(``harness.fmu_build.toolchain.build_kernel``) and set as
 ``DriveModel.default_kernel`` for the ``compiled`` run.
 """
 import os
@@ -19,7 +19,8 @@ def examples(ci: int) -> int:
 
 @pytest.fixture(scope="session")
 def compiled_kernel(tmp_path_factory):
-    from double_worm_drive.compiled import build_kernel, load_kernel
+    from double_worm_drive.compiled import load_kernel
+    from harness.fmu_build.toolchain import build_kernel
 
     return load_kernel(build_kernel(tmp_path_factory.mktemp("kernel")))
 

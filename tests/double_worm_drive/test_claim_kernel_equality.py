@@ -27,7 +27,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from double_worm_drive import equations, integrator
-from double_worm_drive.compiled import CompiledStepper, KernelBuildError, build_kernel, load_kernel
+from double_worm_drive.compiled import CompiledStepper, load_kernel
+from harness.fmu_build.toolchain import KernelBuildError, build_kernel
 from double_worm_drive.integrator import DivergenceError
 from double_worm_drive.model import DriveModel
 from double_worm_drive.parameters import DEG, SPECS

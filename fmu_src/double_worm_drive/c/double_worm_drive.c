@@ -14,7 +14,7 @@
  *
  * The variable table (dwd_values, dwd_variables, DWD_GUID, the index maps) is generated into
  * double_worm_drive_variables.h by harness/cosim/native_plant.py; drive_constants.h, drive_parameters.h
- * and drive_setup_values.h by kernel/generate.py and kernel/generate_setup.py.  The table carries no
+ * and drive_setup_values.h by harness/fmu_build/kernel_headers.py and setup_headers.py.  The table carries no
  * ranges: the parameters are checked at fmi2ExitInitializationMode by drive_setup_validate, so that a
  * host gets Python's message (name, value, allowed range) and may set them in any order.  The plumbing
  * itself refuses non-finite Real values and non-finite inputs when they are set.

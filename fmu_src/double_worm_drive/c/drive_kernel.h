@@ -11,7 +11,7 @@
  *
  * drive_constants.h (the drive_constants struct, the array bounds, the
  * integrator's constants, the output indices and the state layout's
- * functions) is generated from the Python sources by kernel/generate.py at
+ * functions) is generated from the Python sources by harness/fmu_build/kernel_headers.py at
  * build time; never edit or commit it.  twin_math.h holds the arithmetic
  * rules (libm calls, float ** 2, Python's min and max) that every C twin shares.
  *

@@ -179,7 +179,7 @@ int drive_setup_defaults(drive_parameters_values *p)
         if (v->type == DRIVE_VALUE_REAL)
             v->real = spec->default_value;
         else if (v->type == DRIVE_VALUE_STRING)
-            strcpy(v->string, spec->default_string);  /* generate_setup.py checks the length */
+            strcpy(v->string, spec->default_string);  /* setup_headers.py checks the length */
         else
             v->integer = (int)spec->default_value;
     }

@@ -14,8 +14,8 @@
  *
  * drive_setup_values.h (drive_value, drive_parameters_values, the
  * validation rules, the DRIVE_CALC_* indices) is generated from
- * parameters.PARAMETERS and signals.CALCULATED by kernel/generate_setup.py,
- * drive_constants.h and drive_parameters.h by kernel/generate.py, at build
+ * parameters.PARAMETERS and signals.CALCULATED by harness/fmu_build/setup_headers.py,
+ * drive_constants.h and drive_parameters.h by kernel_headers.py, at build
  * time into the build directory; never edit or commit them.
  *
  * Build: cc -std=c99 -O2 -ffp-contract=off -fno-fast-math together with

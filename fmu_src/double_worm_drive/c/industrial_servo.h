@@ -9,7 +9,7 @@
 #include <stddef.h>
 
 /* servo_settings, servo_feedforward, SERVO_MAX_CYCLES and SERVO_FLOAT_FIELDS: generated from the dataclasses
- * by double_worm_drive/kernel/generate.py (servo_settings_header) into the build directory. */
+ * by harness/fmu_build/kernel_headers.py (servo_settings_header) into the build directory. */
 #include "servo_settings.h"
 
 /* filters.Biquad and filters.BiquadState */

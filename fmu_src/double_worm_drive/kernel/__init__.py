@@ -1,5 +1,6 @@
-"""The C kernel of the plant's stepping (``drive_kernel.c``) and the generator of its headers (:mod:`.generate`).
+"""What Python and the C kernel of the plant's stepping (``c/drive_kernel.c``) share at run time: :mod:`.interface`.
 
 The C file follows :mod:`..equations`, :mod:`..elements`, :mod:`..friction`
-and :mod:`..integrator` line for line; :mod:`..compiled` builds and loads it.
+and :mod:`..integrator` line for line; :mod:`..compiled` loads it.  Its
+headers are generated at build time by ``harness.fmu_build.kernel_headers``.
 """

@@ -1,11 +1,11 @@
 """What Python and the compiled kernel share at run time: the ``drive_constants`` members and the array bounds.
 
 :func:`constants_fields` is the one description of the C struct: the
-generator (:mod:`.generate`, build time) writes ``drive_constants.h`` from
+generator (``harness.fmu_build.kernel_headers``, build time) writes ``drive_constants.h`` from
 it, and :mod:`..compiled` (run time) builds its ctypes ``Structure`` from it
 and checks a loaded library against :func:`constants_signature`.  This
 module is what an FMU imports of the kernel at run time; the generator, the
-compiler driver (:mod:`.toolchain`) and the headers' text are build-time
+compiler driver (``harness.fmu_build.toolchain``) and the headers' text are build-time
 code and are not shipped in the pythonfmu FMU.  Standard library only.
 """
 from __future__ import annotations

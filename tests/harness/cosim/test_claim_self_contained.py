@@ -82,7 +82,7 @@ os._exit(0)
 #: Top-level module names that belong to the project or that an FMU ships (its pythonfmu runtime).
 PROJECT_MODULES = ("double_worm_drive", "DoubleWormDrive", "PositionController", "harness", "pythonfmu")
 #: Build-time modules: none may be loaded by a running FMU.
-BUILD_TIME = ("generate", "generate_setup", "toolchain", "setup_compiled")
+BUILD_TIME = ("kernel_headers", "setup_headers", "toolchain", "setup_binding", "codegen", "generate", "generate_setup")
 
 
 @pytest.fixture(scope="module")

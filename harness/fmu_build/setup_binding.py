@@ -1,21 +1,21 @@
 """The native setup (``c/drive_setup.c``) as a shared library for tests: build it, call it through ctypes.
 
-``drive_setup.c`` is the C translation of what :class:`~.model.DriveModel`
-does at construction (:func:`.parameters.validate`, the presets,
-:func:`.constants.drive_constants`, the step choice, the assembly) and of
-:func:`.signals.calculated_values`, for the Python-free native FMU.
+``drive_setup.c`` is the C translation of what :class:`double_worm_drive.model.DriveModel`
+does at construction (``parameters.validate``, the presets,
+``constants.drive_constants``, the step choice, the assembly) and of
+``signals.calculated_values``, for the Python-free native FMU.
 
-* :func:`build_setup` generates the headers (:mod:`.kernel.generate` and
-  :mod:`.kernel.generate_setup`) into a build directory, copies the C
+* :func:`build_setup` generates the headers (:mod:`.kernel_headers` and
+  :mod:`.setup_headers`) into a build directory, copies the C
   sources there and compiles ``drive_setup.c`` with ``drive_kernel.c`` (it
   calls the kernel's element functions) into one shared library, with the
-  kernel's compiler and flags (:mod:`.compiled`);
+  kernel's compiler and flags (:mod:`.toolchain`);
 * :class:`CompiledSetup` calls it with a dict of parameter values and
   returns what ``DriveModel(values)`` computes, or raises the exception
   Python raises, with the C code's message.
 
 The library also exports every kernel function, so
-:func:`.compiled.load_kernel` loads it as a kernel too.  Standard library
+``double_worm_drive.compiled.load_kernel`` loads it as a kernel too.  Standard library
 only (ctypes).
 """
 from __future__ import annotations
@@ -24,8 +24,9 @@ import ctypes
 import shutil
 from pathlib import Path
 
-from .compiled import C_DIR, KERNEL_SOURCES, DriveConstantsStruct, KernelLoadError, shared_library_name
-from .kernel import generate, generate_setup
+from double_worm_drive.compiled import C_DIR, KERNEL_SOURCES, DriveConstantsStruct, KernelLoadError, shared_library_name
+from harness.fmu_build import kernel_headers, setup_headers
+from harness.fmu_build.toolchain import compile_library
 
 __all__ = ["SETUP_SOURCES", "CompiledSetup", "build_setup", "setup_library_filename"]
 
@@ -50,12 +51,10 @@ def build_setup(out_dir: Path) -> Path:
     """
     out_dir = Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
-    generate.write_headers(out_dir)
-    generate_setup.write_setup_headers(out_dir)
+    kernel_headers.write_headers(out_dir)
+    setup_headers.write_setup_headers(out_dir)
     for name in KERNEL_SOURCES + SETUP_SOURCES:
         shutil.copyfile(C_DIR / name, out_dir / name)
-    from harness.fmu_build.toolchain import compile_library
-
     return compile_library(out_dir / setup_library_filename(),
                            [out_dir / "drive_setup.c", out_dir / "drive_kernel.c"], "the drive setup")
 
@@ -105,16 +104,16 @@ class CompiledSetup:
             except AttributeError:
                 raise KernelLoadError(f"{path} is not the drive setup: it has no function {name}") from None
             fn.argtypes, fn.restype = argtypes, restype
-        if (cdll.drive_setup_values_signature().decode("ascii") != generate_setup.values_signature()
-                or cdll.drive_constants_signature().decode("ascii") != generate.constants_signature()
+        if (cdll.drive_setup_values_signature().decode("ascii") != setup_headers.values_signature()
+                or cdll.drive_constants_signature().decode("ascii") != kernel_headers.constants_signature()
                 or cdll.drive_constants_size() != ctypes.sizeof(DriveConstantsStruct)):
             raise KernelLoadError(f"{path} was built from other parameters, calculated values or DriveConstants "
                                   "than this package's; rebuild it with build_setup()")
         self._values = ctypes.create_string_buffer(cdll.drive_setup_values_size())
-        self._message = ctypes.create_string_buffer(generate_setup.MESSAGE_MAX)
+        self._message = ctypes.create_string_buffer(setup_headers.MESSAGE_MAX)
         #: FMI names of the entries drive_setup_calculated() writes, in order
-        self.calculated_names = tuple(s.name for s in generate_setup.numeric_calculated())
-        self._calculated_kinds = tuple(s.kind for s in generate_setup.numeric_calculated())
+        self.calculated_names = tuple(s.name for s in setup_headers.numeric_calculated())
+        self._calculated_kinds = tuple(s.kind for s in setup_headers.numeric_calculated())
 
     # --- helpers --------------------------------------------------------------------
     def _raise(self, status: int) -> None:
@@ -132,7 +131,7 @@ class CompiledSetup:
                 raise TypeError(f"parameter {name} = {value!r}: the C setup takes bool, int, float or str")
             if isinstance(value, int) and not isinstance(value, bool) and not _INT_MIN <= value <= _INT_MAX:
                 raise OverflowError(f"parameter {name} = {value!r} does not fit a C int")
-            status = lib.drive_setup_set(buf, name.encode("utf-8"), generate_setup.value_type_code(value),
+            status = lib.drive_setup_set(buf, name.encode("utf-8"), setup_headers.value_type_code(value),
                                          value if isinstance(value, float) else 0.0,
                                          int(value) if isinstance(value, int) else 0,
                                          value.encode("utf-8") if isinstance(value, str) else None, msg, n)
@@ -160,8 +159,8 @@ class CompiledSetup:
         """
         self._load(values)
         k = DriveConstantsStruct()
-        x = (ctypes.c_double * generate.MAX_STATES)()
-        slip = (ctypes.c_double * generate.MAX_SLIPS)()
+        x = (ctypes.c_double * kernel_headers.MAX_STATES)()
+        slip = (ctypes.c_double * kernel_headers.MAX_SLIPS)()
         h, omega_max, energy_reference = ctypes.c_double(), ctypes.c_double(), ctypes.c_double()
         status = self.cdll.drive_setup(self._values, ctypes.byref(k), x, slip, ctypes.byref(h),
                                        ctypes.byref(omega_max), ctypes.byref(energy_reference), self._message,
