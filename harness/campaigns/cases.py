@@ -41,8 +41,8 @@ class Case:
     drive: str = "double"
     loop: str = "semi"
     experiment: str = "step"
-    controller: str | None = None  #: "pid" or "cascade"; default: PID semi-closed, cascade fully closed
-    gains: Mapping = field(default_factory=dict)  #: overrides of the designed gains (kp, ki, kd, tf | kv, kp_v, ki_v)
+    controller: str | None = None  #: "industrial", "pid" or "cascade"; default: DEFAULT_CONTROLLER (industrial)
+    gains: Mapping = field(default_factory=dict)  #: overrides of the designed gains (ServoSettings | kp, ki, kd, tf | kv, kp_v, ki_v)
     params: Mapping = field(default_factory=dict)  #: FMU parameter overrides
     law: str | None = None  #: torque-distribution law name (harness.servo.drives.LAWS); default: the drive's
     options: Mapping = field(default_factory=dict)  #: experiment options (DEFAULT_OPTIONS keys)
