@@ -8,8 +8,11 @@ only; build time, never shipped in an FMU.
 from __future__ import annotations
 
 import re
+import sys
+from pathlib import Path
+from typing import Callable
 
-__all__ = ["c_comment", "c_double", "c_string", "macro_name", "unique_macros"]
+__all__ = ["c_comment", "c_double", "c_string", "headers_main", "macro_name", "unique_macros"]
 
 
 def c_comment(text: str) -> str:
@@ -52,3 +55,14 @@ def unique_macros(prefix: str, names) -> list[str]:
     if len(set(macros)) != len(macros):
         raise ValueError(f"two names map to the same C macro under {prefix}")
     return macros
+
+
+def headers_main(argv: list[str] | None, module: str, write: Callable[[Path], list[Path]]) -> int:
+    """A generator's command line, ``python -m MODULE OUT_DIR``: write its headers there and print their paths."""
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 1:
+        print(f"usage: python -m {module} OUT_DIR", file=sys.stderr)
+        return 2
+    for path in write(Path(args[0])):
+        print(path)
+    return 0

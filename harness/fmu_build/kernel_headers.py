@@ -36,7 +36,7 @@ from dataclasses import fields
 from pathlib import Path
 
 from harness.fmu_build.codegen import c_comment as _c_comment, c_double as _c_double, c_string as _c_string
-from harness.fmu_build.codegen import macro_name, unique_macros as _unique_macros
+from harness.fmu_build.codegen import headers_main, macro_name, unique_macros as _unique_macros
 
 from double_worm_drive import assembly, constants, integrator, layout, parameters, signals
 from double_worm_drive.kernel.interface import (DIAGNOSTICS, MAX_COORDS, MAX_SLIPS, MAX_STATES, STE_MAX, TUPLE_FIELDS as _TUPLE_FIELDS,
@@ -247,13 +247,8 @@ def write_headers(target_dir: Path) -> list[Path]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    if len(args) != 1:
-        print("usage: python -m harness.fmu_build.kernel_headers OUT_DIR", file=sys.stderr)
-        return 2
-    for path in write_headers(Path(args[0])):
-        print(path)
-    return 0
+    """``python -m harness.fmu_build.kernel_headers OUT_DIR``."""
+    return headers_main(argv, "harness.fmu_build.kernel_headers", write_headers)
 
 
 if __name__ == "__main__":

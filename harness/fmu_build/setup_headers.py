@@ -33,6 +33,7 @@ import sys
 from pathlib import Path
 
 from double_worm_drive import parameters, signals
+from harness.fmu_build.codegen import headers_main
 from harness.fmu_build.kernel_headers import _c_comment, _c_string, _unique_macros
 
 #: Bytes of a string value, NUL included (the native FMU plumbing's FS_STRING_MAX).
@@ -200,13 +201,8 @@ def write_setup_headers(target_dir: Path) -> list[Path]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    if len(args) != 1:
-        print("usage: python -m harness.fmu_build.setup_headers OUT_DIR", file=sys.stderr)
-        return 2
-    for path in write_setup_headers(Path(args[0])):
-        print(path)
-    return 0
+    """``python -m harness.fmu_build.setup_headers OUT_DIR``."""
+    return headers_main(argv, "harness.fmu_build.setup_headers", write_setup_headers)
 
 
 if __name__ == "__main__":

@@ -29,3 +29,13 @@ def test_macro_names_and_their_collisions():
     assert unique_macros("P_", ["a.b", "c"]) == ["P_A_B", "P_C"]
     with pytest.raises(ValueError, match="same C macro"):
         unique_macros("P_", ["a.b", "a_b"])
+
+
+def test_a_generator_command_line_writes_its_headers_or_gives_its_usage(tmp_path, capsys):
+    from harness.fmu_build import kernel_headers, setup_headers
+
+    assert kernel_headers.main([str(tmp_path)]) == 0 and setup_headers.main([str(tmp_path)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["drive_constants.h", "drive_parameters.h",
+                                                         "drive_setup_values.h"]
+    assert setup_headers.main([]) == 2
+    assert "usage: python -m harness.fmu_build.setup_headers OUT_DIR" in capsys.readouterr().err
