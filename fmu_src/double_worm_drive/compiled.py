@@ -33,7 +33,7 @@ from .integrator import DivergenceError
 from .kernel import interface
 from .signals import OUTPUTS
 
-__all__ = ["KernelLoadError", "KernelLibrary", "CompiledStepper", "load_kernel", "library_filename"]
+__all__ = ["KernelLoadError", "KernelLibrary", "CompiledStepper", "load_kernel", "library_filename", "open_library"]
 
 #: The one folder of every C source of the package: the kernel (KERNEL_SOURCES), the setup, the native
 #: FMUs, the industrial servo and their shared twin_math.h.  An FMU build compiles the kernel library into
@@ -141,16 +141,20 @@ class KernelLibrary:
         return s
 
 
-def load_kernel(path: Path) -> KernelLibrary:
-    """Load the compiled kernel at ``path``; raises :class:`KernelLoadError` (an ``OSError``) when it cannot."""
+def open_library(path: Path, what: str, builder: str) -> ctypes.CDLL:
+    """The shared library at ``path``; :class:`KernelLoadError` naming ``what`` it is and the ``builder`` that makes it."""
     path = Path(path)
     if not path.is_file():
-        raise KernelLoadError(f"no compiled drive kernel at {path}; build it with build_kernel()")
+        raise KernelLoadError(f"no compiled {what} at {path}; build it with {builder}()")
     try:
-        cdll = ctypes.CDLL(str(path.resolve()))
+        return ctypes.CDLL(str(path.resolve()))
     except OSError as exc:
-        raise KernelLoadError(f"cannot load the compiled drive kernel {path}: {exc}") from exc
-    return KernelLibrary(cdll, path)
+        raise KernelLoadError(f"cannot load the compiled {what} {path}: {exc}") from exc
+
+
+def load_kernel(path: Path) -> KernelLibrary:
+    """Load the compiled kernel at ``path``; raises :class:`KernelLoadError` (an ``OSError``) when it cannot."""
+    return KernelLibrary(open_library(path, "drive kernel", "build_kernel"), Path(path))
 
 
 # --- stepping ----------------------------------------------------------------------

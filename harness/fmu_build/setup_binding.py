@@ -24,7 +24,8 @@ import ctypes
 import shutil
 from pathlib import Path
 
-from double_worm_drive.compiled import C_DIR, KERNEL_SOURCES, DriveConstantsStruct, KernelLoadError, shared_library_name
+from double_worm_drive.compiled import (C_DIR, KERNEL_SOURCES, DriveConstantsStruct, KernelLoadError, open_library,
+                                        shared_library_name)
 from harness.fmu_build import kernel_headers, setup_headers
 from harness.fmu_build.toolchain import compile_library
 
@@ -73,12 +74,7 @@ class CompiledSetup:
             cdll, path = library, Path(getattr(library, "_name", "?"))
         else:
             path = Path(library)
-            if not path.is_file():
-                raise KernelLoadError(f"no compiled drive setup at {path}; build it with build_setup()")
-            try:
-                cdll = ctypes.CDLL(str(path.resolve()))
-            except OSError as exc:
-                raise KernelLoadError(f"cannot load the compiled drive setup {path}: {exc}") from exc
+            cdll = open_library(path, "drive setup", "build_setup")
         self.cdll, self.path = cdll, path
         vp, cp, sz, dbl, pd = ctypes.c_void_p, ctypes.c_char_p, ctypes.c_size_t, ctypes.c_double, \
             ctypes.POINTER(ctypes.c_double)
