@@ -10,8 +10,8 @@ Prints real-time factors (simulated seconds per wall-clock second; best of
    pythonfmu plant with ``solver.kernel = 'compiled'``.  Two figures each: the
    whole run (the fmpy master's Python per step included) and fmi2DoStep alone
    (``Master.step_seconds``, what the FMU itself costs).
-2. The closed loop of ``RotaryTableLoop.ssp`` (plant, controller, 1 kHz,
-   sine reference; the SSP's plant runs ``solver.internalStep = 4e-5``) in
+2. The closed loop of ``RotaryTableLoop.ssp`` (plant and the industrial servo at its
+   125 us clock, ``harness.cosim.build.LOOP_STEP``, sine reference) in
    libcosim (``CosimExecution.from_ssp_file`` and ``simulate_until``), with
    the plant's ``preset`` set to 'paper' and to 'iso6336' through the SSP's
    ``initialValues`` parameter set: the native SSP (native plant and native
@@ -57,7 +57,8 @@ def plant_rtf(fmu: Path, params: dict, sim: float, repeats: int) -> tuple[float,
 
 
 def loop_rtf(ssp: Path, sim: float, repeats: int) -> tuple[float, float]:
-    """(RTF, final table angle [rad]) of the SSP's loop in libcosim at 1 kHz, best of ``repeats``."""
+    """(RTF, final table angle [rad]) of the SSP's loop in libcosim at its clock (LOOP_STEP), best of ``repeats``."""
+    from harness.cosim.build import LOOP_STEP
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
@@ -69,7 +70,7 @@ def loop_rtf(ssp: Path, sim: float, repeats: int) -> tuple[float, float]:
         with zipfile.ZipFile(ssp) as z:
             z.extractall(work)
         for _ in range(repeats):
-            execution = CosimExecution.from_ssp_file(ssp_path=str(work), step_size=int(1e6))
+            execution = CosimExecution.from_ssp_file(ssp_path=str(work), step_size=round(LOOP_STEP * 1e9))
             observer = CosimObserver.create_last_value()
             execution.add_observer(observer=observer)
             plant = execution.slave_index_from_instance_name("plant")
@@ -96,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from double_worm_drive.model import DriveModel
 
-    from harness.cosim.build import build_controller, build_plant, loop_configuration
+    from harness.cosim.build import LOOP_STEP, build_controller, build_plant, loop_configuration
     from harness.cosim.native_build import build_native_controller
     from harness.cosim.native_plant import build_native_plant, build_native_ssp
 
@@ -125,14 +126,13 @@ def main(argv: list[str] | None = None) -> int:
     print("   targets: native >= 30 (automatic), >= 80 (4e-5 s)")
 
     h_loop = loop_configuration().plant["solver.internalStep"]
-    print(f"\n2. SSP closed loop in libcosim, 1 kHz, solver.internalStep {h_loop:g} s, {args.loop_sim:g} s "
+    print(f"\n2. SSP closed loop in libcosim, {LOOP_STEP * 1e6:g} us, solver.internalStep {h_loop:g} s, {args.loop_sim:g} s "
           f"simulated, best of {args.repeats}")
     print("   | plant preset | native SSP | pythonfmu SSP | native / pythonfmu | final table angle native, pythonfmu |")
     for preset in ("paper", "iso6336"):
         n_rtf, n_angle = loop_rtf(ssps[("native", preset)], args.loop_sim, args.repeats)
         p_rtf, p_angle = loop_rtf(ssps[("python", preset)], args.loop_sim, args.repeats)
         print(f"   | {preset} | {n_rtf:7.1f} | {p_rtf:6.1f} | {n_rtf / p_rtf:5.2f} | {n_angle:.9f}, {p_angle:.9f} |")
-    print("   targets: native >= 100 (paper), >= 50 (iso6336)")
 
     print(f"\nload average after: {load()}")
     sys.stdout.flush()

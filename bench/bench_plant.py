@@ -71,7 +71,7 @@ def plant_factors(fmu: Path, quick: bool) -> None:
 
 
 def loop_factor(fmu: Path, quick: bool) -> None:
-    config = make_config("double", "semi")
+    config = make_config("double", "semi", controller="pid")  # the fmpy master path; bench_servo.py times the industrial loop
     ref = sine_reference(math.radians(0.5), 0.5)
     sim = 1.0 if quick else 4.0
     with Master(fmu) as master:

@@ -14,7 +14,7 @@ Prints figures measured in one run (not a test; numbers vary by machine):
    - per case: time inside fmi2DoStep against the rest of the case (reset,
      setup, the controller and the experiment's Python).
 
-Usage: python bench/bench_sweep.py [--fmu dist/DoubleWormDrive.fmu] [--cases 32] [--duration 1.0]
+Usage: python bench/bench_sweep.py [--fmu dist/native/DoubleWormDrive.fmu] [--cases 32] [--duration 1.0]
 """
 from __future__ import annotations
 
@@ -32,7 +32,8 @@ from harness.cosim.master import DEFAULT_FMU
 
 
 def _cases(n: int, duration: float = 1.0):
-    return grid({"drive": "single-b0", "loop": "semi", "experiment": "step", "options": {"duration": duration}},
+    return grid({"drive": "single-b0", "loop": "semi", "controller": "pid", "experiment": "step",
+                 "options": {"duration": duration}},
                 **{"gains.kp": list(np.geomspace(150.0, 600.0, n))})
 
 

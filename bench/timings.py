@@ -70,7 +70,7 @@ SHOWN_OPTIONS = {"build-without-cc": " --out nocc", "reversal-python-kernel": " 
 BENCHES = {
     "kernel": ["bench/bench_kernel.py"],
     "servo": ["bench/bench_servo.py", "--fmu", "{native_fmu}"],
-    "plant": ["bench/bench_plant.py", "--fmu", "{fmu}"],
+    "plant": ["bench/bench_plant.py", "--fmu", "{pythonfmu_fmu}"],  # compiled against Python kernel: the pythonfmu FMU
     "native": ["bench/bench_native.py"],
     "sweep": ["bench/bench_sweep.py", "--fmu", "{fmu}"],
 }
@@ -213,6 +213,7 @@ def main(argv=None) -> int:
             # the jobs run the native plant, the CLI's default; the pythonfmu one is the Python-kernel row's
             command = _fill(template, fmu=str(tmp / "build" / "native" / "DoubleWormDrive.fmu"), out=str(out),
                             native_fmu=str(tmp / "build" / "native" / "DoubleWormDrive.fmu"),
+                            pythonfmu_fmu=str(tmp / "build" / "DoubleWormDrive.fmu"),
                             nocc_fmu=str(tmp / "build-without-cc" / "DoubleWormDrive.fmu"))
             wall, code = run(command, args.out / f"{name}.log", *env)
             print(f"{name}: {duration(wall)} (exit {code})", file=sys.stderr, flush=True)
