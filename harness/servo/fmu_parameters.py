@@ -4,7 +4,7 @@
 (gains of the python-control design, torque law, encoders, limits, or the industrial
 servo's settings) to ``PositionController.fmu``'s parameters
 (``double_worm_drive.controller_interface``).  The harness steps the very axis those
-parameters build (``double_worm_drive.control.axis.axis_for``), so the harness and the
+parameters build (``double_worm_drive.controller_axis.axis_for``), so the harness and the
 FMU run one controller.  Each law and controller maps through a row of
 :data:`LAW_PARAMETERS` or :data:`CONTROLLER_PARAMETERS`: FMU parameter -> attribute path.
 """

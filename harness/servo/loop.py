@@ -5,7 +5,7 @@ every communication point t_k = k h, reads the plant outputs and steps the
 controller.  The 1 kHz baselines (a position PID, ``LoopConfig.gains``, or with
 ``LoopConfig.cascade`` a P position loop around a PI velocity loop, and the
 torque-distribution law) are the controller FMU's own axis
-(``double_worm_drive.control.axis``), built from the FMU parameters of the
+(``double_worm_drive.controller_axis``), built from the FMU parameters of the
 configuration (:mod:`harness.servo.fmu_parameters`): the harness runs what
 PositionController.fmu runs.  The industrial servo runs its compiled C twin
 (:mod:`harness.servo.compiled_servo`) or, as the reference path, the Python
@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Callable
 
 import numpy as np
-from double_worm_drive.control.axis import axis_for
+from double_worm_drive.controller_axis import axis_for
 from double_worm_drive.control.industrial import IndustrialServo, ServoSettings
 from double_worm_drive.controller_interface import defaults
 from numpy.lib import recfunctions as rfn

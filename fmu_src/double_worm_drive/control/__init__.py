@@ -9,7 +9,8 @@ is the text the compiled twin follows line for line:
 * :mod:`.industrial`: the servo itself (interpolator, fine interpolation,
   position and speed loops, relative-angle loop of the double drive, per-motor
   limits, quadrant-error and backlash compensation, current-loop lag);
-* :mod:`.schema`: the settings' units and meanings, one definition each;
-* :mod:`.axis`: the controller FMU's parameter values -> the stepped axis (baselines or
-  the industrial servo), what PositionController.fmu and the harness run.
+* :mod:`.schema`: the settings' units and meanings, one definition each.
+
+The controller FMU's parameter values become a stepped axis (baselines or the industrial
+servo) in :mod:`double_worm_drive.controller_axis`, one layer above, beside the FMU's interface.
 """

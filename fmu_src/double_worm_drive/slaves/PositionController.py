@@ -27,7 +27,7 @@ import math
 
 from pythonfmu.enums import Fmi2Status
 
-from double_worm_drive.control.axis import axis_for
+from double_worm_drive.controller_axis import axis_for
 from double_worm_drive.controller_interface import INPUTS, OUTPUTS, VARIABLES, defaults
 from double_worm_drive.slave_base import GuardedSlave
 from double_worm_drive.slave_support import CallSequence
@@ -82,7 +82,7 @@ class PositionController(GuardedSlave):
             return self._out[index]
         return getter
 
-    # --- controller (double_worm_drive.control.axis: what the harness steps too) --------
+    # --- controller (double_worm_drive.controller_axis: what the harness steps too) --------
     def _ensure(self) -> bool:
         if self._ctrl is None and self._error is None:
             try:

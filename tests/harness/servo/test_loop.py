@@ -25,7 +25,7 @@ def test_quantize_to_the_nearest_count():
 
 def _stepped_law(law):
     """The specification's Law that the FMU parameters of the harness law ``law`` build (the one mapping)."""
-    from double_worm_drive.control.axis import BaselineAxis
+    from double_worm_drive.controller_axis import BaselineAxis
     from double_worm_drive.controller_interface import defaults
 
     from harness.servo.fmu_parameters import law_parameters

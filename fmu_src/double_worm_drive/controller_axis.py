@@ -5,15 +5,15 @@
 :meth:`step` takes the time and the measured angles and returns the FMU's
 outputs.  ``controller.kind`` 0 and 1 are the 1 kHz baselines
 (:mod:`double_worm_drive.controller`: PID or P-PI cascade and a torque law),
-kind 2 the industrial servo (:mod:`.industrial`).  The pythonfmu slave and the
+kind 2 the industrial servo (:mod:`.control.industrial`).  The pythonfmu slave and the
 harness both step this object, so the harness runs what the FMU runs; the C twin
 is ``c/position_controller.c``.  Standard library only.
 """
 from __future__ import annotations
 
-from ..controller import PID, Controller, Law, direction_of, quantize, reference
-from ..controller_interface import servo_settings, validate
-from .industrial import IndustrialServo
+from .controller import PID, Controller, Law, direction_of, quantize, reference
+from .controller_interface import servo_settings, validate
+from .control.industrial import IndustrialServo
 
 #: Outputs of :meth:`step`, in the order of controller_interface.OUTPUTS.
 OUTPUT_NAMES = ("motorA.torque", "motorB.torque", "controller.u", "controller.reference", "controller.error")
