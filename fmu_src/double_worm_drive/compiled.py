@@ -33,7 +33,7 @@ from .integrator import DivergenceError
 from .kernel import interface
 from .signals import OUTPUTS
 
-__all__ = ["KernelLoadError", "KernelLibrary", "CompiledStepper", "load_kernel", "library_filename", "open_library"]
+__all__ = ["KernelLoadError", "KernelLibrary", "CompiledStepper", "bind", "load_kernel", "library_filename", "open_library"]
 
 #: The one folder of every C source of the package: the kernel (KERNEL_SOURCES), the setup, the native
 #: FMUs, the industrial servo and their shared twin_math.h.  An FMU build compiles the kernel library into
@@ -106,12 +106,7 @@ class KernelLibrary:
             "ste": ([p_k, dbl, p_dbl, p_dbl], ctypes.c_int),
             "preload_force": ([p_k, p_dbl], dbl),
         }
-        for name, (argtypes, restype) in signatures.items():
-            try:
-                fn = getattr(cdll, name)
-            except AttributeError:
-                raise KernelLoadError(f"{self.path} is not the drive kernel: it has no function {name}") from None
-            fn.argtypes, fn.restype = argtypes, restype
+        bind(cdll, signatures, f"{self.path} is not the drive kernel")
         built = cdll.drive_constants_signature().decode("ascii")
         if built != interface.constants_signature() or cdll.drive_constants_size() != ctypes.sizeof(DriveConstantsStruct):
             raise KernelLoadError(f"{self.path} was built from a different DriveConstants than this package's "
@@ -150,6 +145,16 @@ def open_library(path: Path, what: str, builder: str) -> ctypes.CDLL:
         return ctypes.CDLL(str(path.resolve()))
     except OSError as exc:
         raise KernelLoadError(f"cannot load the compiled {what} {path}: {exc}") from exc
+
+
+def bind(cdll: ctypes.CDLL, signatures: dict, refusal: str) -> None:
+    """Set each function's ``(argtypes, restype)``; a missing one is a :class:`KernelLoadError`: ``refusal`` and its name."""
+    for name, (argtypes, restype) in signatures.items():
+        try:
+            fn = getattr(cdll, name)
+        except AttributeError:
+            raise KernelLoadError(f"{refusal}: it has no function {name}") from None
+        fn.argtypes, fn.restype = argtypes, restype
 
 
 def load_kernel(path: Path) -> KernelLibrary:

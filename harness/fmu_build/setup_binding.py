@@ -24,8 +24,8 @@ import ctypes
 import shutil
 from pathlib import Path
 
-from double_worm_drive.compiled import (C_DIR, KERNEL_SOURCES, DriveConstantsStruct, KernelLoadError, open_library,
-                                        shared_library_name)
+from double_worm_drive.compiled import (C_DIR, KERNEL_SOURCES, DriveConstantsStruct, KernelLoadError, bind,
+                                        open_library, shared_library_name)
 from harness.fmu_build import kernel_headers, setup_headers
 from harness.fmu_build.toolchain import compile_library
 
@@ -94,12 +94,7 @@ class CompiledSetup:
             "drive_setup_calculated": ([pk, dbl, dbl, pd, cp, sz], i),
             "drive_setup_number_text": ([dbl, cp, sz], sz),
         }
-        for name, (argtypes, restype) in signatures.items():
-            try:
-                fn = getattr(cdll, name)
-            except AttributeError:
-                raise KernelLoadError(f"{path} is not the drive setup: it has no function {name}") from None
-            fn.argtypes, fn.restype = argtypes, restype
+        bind(cdll, signatures, f"{path} is not the drive setup")
         if (cdll.drive_setup_values_signature().decode("ascii") != setup_headers.values_signature()
                 or cdll.drive_constants_signature().decode("ascii") != kernel_headers.constants_signature()
                 or cdll.drive_constants_size() != ctypes.sizeof(DriveConstantsStruct)):
